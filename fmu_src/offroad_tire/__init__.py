@@ -1,0 +1,13 @@
+"""Soft-soil (off-road) tire physics: semi-empirical terramechanics after seed 000 (Senatore & Sandu / Chan).
+
+Plain Python, no FMI: ``SteadyTire(tire, soil).at_height(...)`` or ``.at_load(...)`` gives a ``ContactState``.
+Parameter sets are property files: ``load_soil("dry_sand_seed000")``, ``load_tire("contitrac_suv_p265_70r17")``.
+"""
+
+from .catalogue import list_catalogue, load_soil, load_tire
+from .contact import ContactModel, ContactState
+from .parameters import Soil, Tire
+from .steady import OperatingPoint, SteadyTire
+
+__all__ = ["ContactModel", "ContactState", "OperatingPoint", "Soil", "SteadyTire", "Tire",
+           "list_catalogue", "load_soil", "load_tire"]

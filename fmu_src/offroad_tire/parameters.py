@@ -1,0 +1,207 @@
+"""Soil and tire parameter sets: every parameter has a name, an SI unit, a physical range and a meaning.
+
+The values themselves live in property files (``data/soils/*.toml``, ``data/tires/*.toml``); this
+module only says what a valid set is. ``Soil`` and ``Tire`` hold SI values and are immutable, so
+one set can be shared by many evaluations (and FMU instances) without copying.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What one parameter is: SI unit (a key of ``units.UNITS``), closed range, default, meaning."""
+
+    unit: str
+    low: float
+    high: float
+    description: str
+    default: float | None = None  # None: required
+
+
+DEG = math.pi / 180.0
+
+SOIL_SPECS: dict[str, Spec] = {
+    # pressure-sinkage: Bekker (reference 2.1) or Reece (reference 2.2), chosen by Soil.pressure_sinkage
+    "n": Spec("1", 0.05, 4.0, "pressure-sinkage exponent (static)"),
+    "k_c": Spec("N/m^(n+1)", -1e9, 1e10, "Bekker cohesive modulus k_c", 0.0),
+    "k_phi": Spec("N/m^(n+2)", 0.0, 1e11, "Bekker frictional modulus k_phi", 0.0),
+    "k_c_reece": Spec("1", 0.0, 1e5, "Reece cohesive modulus k'_c", 0.0),
+    "k_phi_reece": Spec("1", 0.0, 1e7, "Reece frictional modulus k'_phi", 0.0),
+    "cohesion": Spec("Pa", 0.0, 1e6, "Mohr-Coulomb cohesion c"),
+    "friction_angle": Spec("rad", 0.0, 70 * DEG, "Mohr-Coulomb angle of internal friction phi"),
+    "K_x": Spec("m", 1e-5, 0.5, "Janosi-Hanamoto shear deformation modulus, longitudinal"),
+    "K_y": Spec("m", 1e-5, 0.5, "Janosi-Hanamoto shear deformation modulus, lateral"),
+    "unit_weight": Spec("N/m^3", 100.0, 3e4, "soil unit weight gamma_s (density times g)"),
+    # unloading / reloading line of the soil memory (Wong repetitive loading, reference 2.4)
+    "k_0": Spec("N/m^3", 0.0, 1e12, "unloading modulus constant k_0"),
+    "A_u": Spec("N/m^4", 0.0, 1e14, "unloading modulus slope A_u"),
+    # slip-sinkage (seed 000 Table 3, reference 6): n(s) = n + n_1 |s|  (D6 reading b)
+    "n_0": Spec("1", 0.05, 4.0, "slip-sinkage exponent at zero slip (seed 000 n0; used by the D6 'replace' reading)", 0.8),
+    "n_1": Spec("1", 0.0, 3.0, "slip-sinkage exponent growth per unit |slip|", 0.6),
+    # angle of maximum normal stress (seed 000 Table 3, eq. 2.5; reference 4.2)
+    "c_0": Spec("1", 0.0, 1.0, "theta_m / theta_f at zero slip, rigid wheel", 0.4),
+    "c_1": Spec("1", -1.0, 1.0, "theta_m / theta_f growth per unit |slip|, rigid wheel", 0.2),
+    "c_0f": Spec("1", 0.0, 1.0, "theta_m / theta_f load term, flexible tire (seed 000 eq. 2.5)", 0.2),
+    "c_1f": Spec("1", -1.0, 1.0, "theta_m / theta_f slip term, flexible tire (seed 000 eq. 2.5)", 0.05),
+    # multi-pass coefficients of seed 000 Table 3; functional form unknown (D7), recorded only
+    "k_1": Spec("1", -10.0, 10.0, "seed 000 multi-pass coefficient k1 (recorded, not used: D7)", 0.1178),
+    "k_2": Spec("1", -10.0, 10.0, "seed 000 multi-pass coefficient k2 (recorded, not used: D7)", 0.1672),
+    "k_3": Spec("1", -10.0, 10.0, "seed 000 multi-pass coefficient k3 (recorded, not used: D7)", 0.0348),
+    "exit_angle": Spec("rad", 0.0, 30 * DEG, "rear (exit) contact angle magnitude, Chan 2008 p. 82 (D16)", 5 * DEG),
+}
+
+SOIL_FORMS = ("bekker", "reece")
+SLIP_SINKAGE_FORMS = ("added", "replace")
+
+TIRE_SPECS: dict[str, Spec] = {
+    "unloaded_radius": Spec("m", 0.05, 3.0, "unloaded outer radius R_u"),
+    "width": Spec("m", 0.02, 2.0, "section / contact width b"),
+    "section_height": Spec("m", 0.01, 1.5, "section height H (Rotta cross-section)"),
+    "inflation_pressure": Spec("Pa", 1e4, 2e6, "inflation pressure p_i (start value of the FMU input)"),
+    "nominal_pressure": Spec("Pa", 1e4, 2e6, "nominal inflation pressure p_i0 (seed 000 eq. 2.5)"),
+    "carcass_pressure": Spec("Pa", 0.0, 1e6, "carcass stiffness pressure p_c: limit ground pressure is p_i + p_c"),
+    "carcass_load": Spec("N", 1.0, 1e6, "F_z0, load at which the carcass stiffness is exceeded (seed 000 eq. 2.5)"),
+    "deflection_ratio": Spec("1", 0.0, 0.5, "seed 000 Table 2 f: nominal deflection / R_u (D3)"),
+    "shape_beta": Spec("1", 0.0, 100.0, "seed 000 Table 2 b: deflection decay rate beta of eq. 2.4 (D3)"),
+    "shape_zeta": Spec("1", 0.0, 10.0, "seed 000 Table 2 d: deflection asymmetry zeta of eq. 2.4 (D3)"),
+    "rated_load": Spec("N", 1.0, 1e6, "rated (design) load"),
+    "relaxation_length_x": Spec("m", 1e-3, 5.0, "longitudinal relaxation length", 0.1),
+    "relaxation_length_y": Spec("m", 1e-3, 5.0, "lateral relaxation length", 0.3),
+    "bulldozing_length": Spec("m", 1e-3, 20.0, "travel over which lateral bulldozing builds up (seed 002 X_c)", 0.6),
+}
+
+
+def _check_range(owner: str, name: str, value: float, spec: Spec) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ValueError(f"{owner}: {name} = {value!r} is not a finite number ({spec.description})")
+    if not spec.low <= value <= spec.high:
+        raise ValueError(
+            f"{owner}: {name} = {value!r} {spec.unit} is outside the allowed range "
+            f"[{spec.low:g}, {spec.high:g}] {spec.unit} ({spec.description})"
+        )
+
+
+def _fill(owner: str, specs: dict[str, Spec], values: dict[str, float]) -> dict[str, float]:
+    unknown = sorted(set(values) - set(specs))
+    if unknown:
+        raise ValueError(f"{owner}: unknown parameter(s) {', '.join(unknown)}; known: {', '.join(specs)}")
+    out = {}
+    for name, spec in specs.items():
+        if name in values:
+            value = values[name]
+        elif spec.default is not None:
+            value = spec.default
+        else:
+            raise ValueError(f"{owner}: missing required parameter {name} ({spec.unit}, {spec.description})")
+        _check_range(owner, name, value, spec)
+        out[name] = float(value)
+    return out
+
+
+@dataclass(frozen=True)
+class Soil:
+    """A soil in SI units. Build it with ``Soil.create`` so that it is validated."""
+
+    name: str
+    pressure_sinkage: str  # "bekker" or "reece"
+    slip_sinkage: str  # D6: "added" (n + n_1|s|) or "replace" (n_0 + n_1|s|)
+    n: float
+    k_c: float
+    k_phi: float
+    k_c_reece: float
+    k_phi_reece: float
+    cohesion: float
+    friction_angle: float
+    K_x: float
+    K_y: float
+    unit_weight: float
+    k_0: float
+    A_u: float
+    n_0: float
+    n_1: float
+    c_0: float
+    c_1: float
+    c_0f: float
+    c_1f: float
+    k_1: float
+    k_2: float
+    k_3: float
+    exit_angle: float
+    source: str = ""
+
+    @classmethod
+    def create(cls, name: str, pressure_sinkage: str, values: dict[str, float], *,
+               slip_sinkage: str = "added", source: str = "", owner: str | None = None) -> "Soil":
+        owner = owner or f"soil '{name}'"
+        if pressure_sinkage not in SOIL_FORMS:
+            raise ValueError(f"{owner}: pressure_sinkage = {pressure_sinkage!r}; allowed: {', '.join(SOIL_FORMS)}")
+        if slip_sinkage not in SLIP_SINKAGE_FORMS:
+            raise ValueError(f"{owner}: slip_sinkage = {slip_sinkage!r}; allowed: {', '.join(SLIP_SINKAGE_FORMS)}")
+        v = _fill(owner, SOIL_SPECS, values)
+        soil = cls(name=name, pressure_sinkage=pressure_sinkage, slip_sinkage=slip_sinkage, source=source, **v)
+        soil.check_consistency(owner)
+        return soil
+
+    def check_consistency(self, owner: str) -> None:
+        """Cross-parameter checks that single ranges cannot express."""
+        if self.pressure_sinkage == "bekker" and self.k_phi <= 0.0:
+            raise ValueError(f"{owner}: Bekker soil needs k_phi > 0, got k_phi = {self.k_phi!r} N/m^(n+2)")
+        if self.pressure_sinkage == "reece" and self.cohesion * self.k_c_reece + self.k_phi_reece <= 0.0:
+            raise ValueError(f"{owner}: Reece soil needs c*k'_c + k'_phi > 0 (both moduli are zero)")
+
+    def replace(self, **changes) -> "Soil":
+        """A validated copy with some SI values changed (used when a host changes the soil mid-run)."""
+        new = dataclasses.replace(self, **changes)
+        for name, spec in SOIL_SPECS.items():
+            _check_range(f"soil '{self.name}'", name, getattr(new, name), spec)
+        new.check_consistency(f"soil '{self.name}'")
+        return new
+
+
+@dataclass(frozen=True)
+class Tire:
+    """A tire in SI units. Build it with ``Tire.create`` so that it is validated."""
+
+    name: str
+    unloaded_radius: float
+    width: float
+    section_height: float
+    inflation_pressure: float
+    nominal_pressure: float
+    carcass_pressure: float
+    carcass_load: float
+    deflection_ratio: float
+    shape_beta: float
+    shape_zeta: float
+    rated_load: float
+    relaxation_length_x: float
+    relaxation_length_y: float
+    bulldozing_length: float
+    source: str = ""
+
+    @classmethod
+    def create(cls, name: str, values: dict[str, float], *, source: str = "", owner: str | None = None) -> "Tire":
+        owner = owner or f"tire '{name}'"
+        v = _fill(owner, TIRE_SPECS, values)
+        tire = cls(name=name, source=source, **v)
+        tire.check_consistency(owner)
+        return tire
+
+    def check_consistency(self, owner: str) -> None:
+        if self.section_height >= self.unloaded_radius:
+            raise ValueError(
+                f"{owner}: section_height = {self.section_height!r} m must be below "
+                f"unloaded_radius = {self.unloaded_radius!r} m"
+            )
+
+    def replace(self, **changes) -> "Tire":
+        new = dataclasses.replace(self, **changes)
+        for name, spec in TIRE_SPECS.items():
+            _check_range(f"tire '{self.name}'", name, getattr(new, name), spec)
+        new.check_consistency(f"tire '{self.name}'")
+        return new

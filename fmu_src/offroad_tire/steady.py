@@ -1,0 +1,127 @@
+"""Steady operating points: rigid or flexible tire, posed by wheel-centre height or by vertical load.
+
+Solution sequence of seed 000 (ref. 5.6): slip-sinkage exponent, rigid-wheel stresses, carcass check, and
+the flexible shape when the soil pressure exceeds what the inflated carcass carries.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+from .contact import ContactModel, ContactState
+from .parameters import Soil, Tire
+
+MAX_ENTRY_ANGLE = math.radians(85.0)  # bracket of the load solve (ref. 5.6 numerical note)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Slip state, soil memory and inflation of one steady evaluation (SI, radians)."""
+
+    slip_ratio: float = 0.0  # Wong slip, -1 (locked) .. 1 (spinning in place)
+    slip_angle: float = 0.0  # rad, -pi/2 .. pi/2
+    memory_sinkage: float = 0.0  # deepest sinkage earlier passes left in this ground (m); 0 = virgin
+    inflation_pressure: float | None = None  # Pa; None = the tire file's value
+
+    def validate(self) -> None:
+        _check("slip_ratio", self.slip_ratio, -1.0, 1.0, "1")
+        _check("slip_angle", self.slip_angle, -math.pi / 2, math.pi / 2, "rad")
+        _check("memory_sinkage", self.memory_sinkage, 0.0, 10.0, "m")
+        if self.inflation_pressure is not None:
+            _check("inflation_pressure", self.inflation_pressure, 1e4, 2e6, "Pa")
+
+
+def _check(name: str, value: float, low: float, high: float, unit: str) -> None:
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or not low <= value <= high:
+        raise ValueError(f"{name} = {value!r} {unit} is outside the allowed range [{low:g}, {high:g}] {unit}")
+
+
+class SteadyTire:
+    """The steady terramechanics model of one tire on one soil (seed 000, ref. 2-8)."""
+
+    def __init__(self, tire: Tire, soil: Soil, nodes: int = 16):
+        self.contact = ContactModel(tire, soil, nodes)
+        self.tire = tire
+        self.soil = soil
+
+    # --- kinematic pose ---------------------------------------------------------------------------
+    def at_height(self, hub_height: float, point: OperatingPoint = OperatingPoint(), *,
+                  load_hint: float | None = None) -> ContactState:
+        """Contact state with the wheel centre ``hub_height`` above the undisturbed surface (vertical force out).
+
+        ``load_hint`` is the vertical force used in seed 000 eq. 2.5 for the flexible tire; by default it is
+        iterated to consistency with the result.
+        """
+        point.validate()
+        _check("hub_height", hub_height, -10.0, 100.0, "m")
+        model, tire, soil = self.contact, self.tire, self.soil
+        s = point.slip_ratio
+        law = model.pressure_law(s, point.memory_sinkage)
+        p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
+        # Rigid or flexible (ref. 3.2): the carcass carries at most p_i + p_c. Where the rigid wheel's bottom
+        # would sink deeper than the depth at which the soil carries that pressure (Bekker's critical
+        # pressure = bottom pressure k z^n), the tire flattens: a horizontal flat at that depth (seed 000
+        # eq. 2.4 first branch). delta grows continuously from zero, so the forces are continuous.
+        depth_limit = law.depth_at(p_i + tire.carcass_pressure)
+        R = tire.unloaded_radius
+        deflection = max(0.0, R - hub_height - depth_limit)
+        if deflection <= 0.0:
+            return model.evaluate(hub_height, s, point.slip_angle, law=law)
+
+        kappa_rigid = soil.c_0 + soil.c_1 * abs(s)
+        # D3: the rigid theta_m law hands over to seed 000 eq. 2.5 over the nominal deflection f R_u
+        # (seed 000 Table 2 f), so that theta_m, and with it the forces, stay continuous at the switch
+        handover = min(deflection / max(tire.deflection_ratio * R, 1e-6), 1.0)
+        load = load_hint
+        if load is None:
+            load = model.evaluate(hub_height, s, point.slip_angle, law=law, deflection=deflection).Fz
+        state = None
+        for _ in range(12 if load_hint is None else 1):
+            kappa_flex = soil.c_0f * p_i * load / (tire.nominal_pressure * tire.carcass_load) + soil.c_1f * abs(s)
+            kappa = kappa_rigid + (min(max(kappa_flex, 0.0), 1.0) - kappa_rigid) * handover
+            state = model.evaluate(hub_height, s, point.slip_angle, law=law, deflection=deflection,
+                                   peak_fraction=kappa)
+            if abs(state.Fz - load) <= 1e-9 * max(load, 1.0):
+                break
+            load = state.Fz
+        return state
+
+    # --- load pose --------------------------------------------------------------------------------
+    def at_load(self, load: float, point: OperatingPoint = OperatingPoint()) -> ContactState:
+        """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved."""
+        _check("load", load, 0.0, 1e6, "N")
+        point.validate()
+        R = self.tire.unloaded_radius
+        if load == 0.0:
+            return self.at_height(R + 1e-3, point)
+        surface = self.contact.pressure_law(point.slip_ratio, point.memory_sinkage).rut_surface
+        z_low = surface  # first touch of the (rut) surface: no force
+        z_max = surface + R * (1.0 - math.cos(MAX_ENTRY_ANGLE))
+
+        def residual(z: float) -> float:
+            return self.at_height(R - z, point, load_hint=load).Fz - load
+
+        z_high = surface + 0.01 * R
+        while residual(z_high) < 0.0:
+            if z_high >= z_max:
+                raise ValueError(
+                    f"load = {load!r} N cannot be carried by tire '{self.tire.name}' on soil '{self.soil.name}': "
+                    f"the sinkage would exceed {z_max:.3f} m (entry angle 85 deg)"
+                )
+            z_low, z_high = z_high, min(2.0 * z_high, z_max)
+        z = brentq(residual, z_low, z_high, xtol=1e-10, rtol=1e-10)
+        state = self.at_height(R - z, point, load_hint=load)
+        return state
+
+    def towed(self, load: float, point: OperatingPoint = OperatingPoint()) -> ContactState:
+        """Free-rolling (zero axle torque) state at ``load``: the slip that makes the driving torque vanish."""
+
+        def torque(s: float) -> float:
+            return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage,
+                                                     point.inflation_pressure)).driving_torque
+
+        s = brentq(torque, -0.5, 0.5, xtol=1e-9)
+        return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage, point.inflation_pressure))
