@@ -179,7 +179,7 @@ class ContactModel:
             entry_angle=theta_f, exit_angle=theta_r, max_stress_angle=theta_m,
             max_normal_stress=float(sigma_front[0]),
             contact_length=r_f * math.sin(theta_f) - x_r, deflection=deflection, rolling_radius=R - deflection,
-            flexible=deflection > 0.0, gross_traction=gross, compaction_resistance=compaction,
+            flexible=bool(deflection > 0.0), gross_traction=gross, compaction_resistance=compaction,
             lateral_shear_force=Fys, bulldozing_force=Fyb, driving_torque=torque,
             slip_ratio=s, slip_angle=slip_angle, exponent=law.n, rut_surface=law.rut_surface,
         )
@@ -189,7 +189,7 @@ class ContactModel:
         return ContactState(
             Fx=0.0, Fy=0.0, Fz=0.0, Mx=0.0, My=0.0, Mz=0.0, sinkage=max(R - deflection - hub_height, 0.0),
             entry_angle=0.0, exit_angle=0.0, max_stress_angle=0.0, max_normal_stress=0.0, contact_length=0.0,
-            deflection=deflection, rolling_radius=R - deflection, flexible=deflection > 0.0, gross_traction=0.0,
+            deflection=deflection, rolling_radius=R - deflection, flexible=bool(deflection > 0.0), gross_traction=0.0,
             compaction_resistance=0.0, lateral_shear_force=0.0, bulldozing_force=0.0, driving_torque=0.0,
             slip_ratio=s, slip_angle=slip_angle, exponent=law.n, rut_surface=law.rut_surface,
         )
