@@ -48,6 +48,8 @@ class ContactState:
     compaction_resistance: float  # b int sigma sin(theta) R dtheta, part of Fx, not added again (D10) (N)
     lateral_shear_force: float  # F_ys (N)
     bulldozing_force: float  # F_ybd, lateral bulldozing on the in-ground sidewall (N)
+    bulldozing_Mx: float  # part of Mx from F_ybd (N m)
+    bulldozing_Mz: float  # part of Mz from F_ybd (N m)
     driving_torque: float  # torque the axle must supply for this slip (N m)
     slip_ratio: float
     slip_angle: float
@@ -169,18 +171,19 @@ class ContactModel:
         Fyb = -sin_a * float(np.dot(dx, q_g + q_c))
         # the gamma part acts 2/3 and the cohesion part 1/2 of the depth below the surface
         lever_z = hub_height * (q_g + q_c) + h_side * (q_g * (2.0 / 3.0) + q_c * 0.5)
-        Mx += -sin_a * float(np.dot(dx, lever_z))
-        Mz += -sin_a * float(np.dot(dx, x * (q_g + q_c)))
+        bull_mx = -sin_a * float(np.dot(dx, lever_z))
+        bull_mz = -sin_a * float(np.dot(dx, x * (q_g + q_c)))
 
         x_r = float(self._radius(np.array(theta_r), deflection)) * math.sin(theta_r)
         return ContactState(
-            Fx=gross - compaction, Fy=Fys + Fyb, Fz=Fz, Mx=Mx, My=-torque, Mz=Mz,
+            Fx=gross - compaction, Fy=Fys + Fyb, Fz=Fz, Mx=Mx + bull_mx, My=-torque, Mz=Mz + bull_mz,
             sinkage=float(np.max(r * cos_t)) - hub_height if deflection > 0.0 else R - hub_height,
             entry_angle=theta_f, exit_angle=theta_r, max_stress_angle=theta_m,
             max_normal_stress=float(sigma_front[0]),
             contact_length=r_f * math.sin(theta_f) - x_r, deflection=deflection, rolling_radius=R - deflection,
             flexible=bool(deflection > 0.0), gross_traction=gross, compaction_resistance=compaction,
-            lateral_shear_force=Fys, bulldozing_force=Fyb, driving_torque=torque,
+            lateral_shear_force=Fys, bulldozing_force=Fyb, bulldozing_Mx=bull_mx, bulldozing_Mz=bull_mz,
+            driving_torque=torque,
             slip_ratio=s, slip_angle=slip_angle, exponent=law.n, rut_surface=law.rut_surface,
         )
 
@@ -190,6 +193,7 @@ class ContactModel:
             Fx=0.0, Fy=0.0, Fz=0.0, Mx=0.0, My=0.0, Mz=0.0, sinkage=max(R - deflection - hub_height, 0.0),
             entry_angle=0.0, exit_angle=0.0, max_stress_angle=0.0, max_normal_stress=0.0, contact_length=0.0,
             deflection=deflection, rolling_radius=R - deflection, flexible=bool(deflection > 0.0), gross_traction=0.0,
-            compaction_resistance=0.0, lateral_shear_force=0.0, bulldozing_force=0.0, driving_torque=0.0,
+            compaction_resistance=0.0, lateral_shear_force=0.0, bulldozing_force=0.0, bulldozing_Mx=0.0,
+            bulldozing_Mz=0.0, driving_torque=0.0,
             slip_ratio=s, slip_angle=slip_angle, exponent=law.n, rut_surface=law.rut_surface,
         )

@@ -1,0 +1,129 @@
+"""Build dist/OffroadTire.fmu: pythonfmu packs the slave, then the model description is completed.
+
+pythonfmu writes names, causality and start values only. From the variable table of fmu_src/OffroadTire.py
+this script adds what a master and fmpy.validate expect: units with UnitDefinitions, min/max, descriptions,
+variability of Integer/Boolean variables, InitialUnknowns, structured naming and a DefaultExperiment.
+
+    python build_scripts/build_fmu.py [--dest dist]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from pythonfmu.builder import FmuBuilder
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "fmu_src" / "OffroadTire.py"
+PACKAGE = ROOT / "fmu_src" / "offroad_tire"
+
+# unit -> SI base-unit exponents (kg, m, s, rad); units with a soil-dependent exponent get no base unit
+BASE_UNITS = {
+    "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "Pa": {"kg": 1, "m": -1, "s": -2},
+    "N/m^3": {"kg": 1, "m": -2, "s": -2}, "1": {}, "N/m^(n+1)": None, "N/m^(n+2)": None,
+}
+
+
+def _variable_table():
+    sys.path.insert(0, str(SCRIPT.parent))
+    spec = importlib.util.spec_from_file_location("OffroadTire", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.VARIABLES
+
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def complete_model_description(xml_text: bytes, table) -> bytes:
+    root = ET.fromstring(xml_text)
+    root.set("variableNamingConvention", "structured")
+    root.set("description", "Soft-soil (off-road) tire model: semi-empirical terramechanics, FMI 2.0 co-simulation")
+    rows = {row[0]: row for row in table}
+
+    units = sorted({row[4] for row in table if row[4]})
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in units:
+        node = ET.SubElement(unit_defs, "Unit", name=unit)
+        base = BASE_UNITS[unit]
+        if base is not None:
+            ET.SubElement(node, "BaseUnit", {k: str(v) for k, v in base.items()})
+    children = list(root)
+    index = next(i for i, c in enumerate(children) if c.tag == "ModelVariables")
+    for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
+        root.remove(old)
+    root.insert(index - 1 if children[index - 1].tag == "LogCategories" else index, unit_defs)
+    children = list(root)
+    index = next(i for i, c in enumerate(children) if c.tag == "ModelVariables")
+    root.insert(index, ET.Element("DefaultExperiment", startTime="0.0", stopTime="10.0", stepSize="0.001"))
+
+    outputs = []
+    for i, var in enumerate(root.find("ModelVariables"), start=1):
+        name, typ, causality, variability, unit, low, high, start, text = rows[var.get("name")]
+        var.set("description", text)
+        var.set("variability", variability)
+        element = var[0]
+        if unit:
+            element.set("unit", unit)
+        if low is not None:
+            element.set("min", _fmt(low))
+        if high is not None:
+            element.set("max", _fmt(high))
+        if causality == "output":
+            var.attrib.pop("initial", None)
+            element.attrib.pop("start", None)
+            outputs.append(i)
+        elif start is not None:
+            element.set("start", _fmt(start))
+        if causality == "parameter":
+            var.set("initial", "exact")
+    structure = root.find("ModelStructure")
+    for old in list(structure):
+        structure.remove(old)
+    out_node = ET.SubElement(structure, "Outputs")
+    init_node = ET.SubElement(structure, "InitialUnknowns")
+    for i in outputs:
+        ET.SubElement(out_node, "Unknown", index=str(i))
+        ET.SubElement(init_node, "Unknown", index=str(i))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build(dest: Path) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        staged = Path(tmp) / "offroad_tire"
+        shutil.copytree(PACKAGE, staged, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        raw = FmuBuilder.build_FMU(SCRIPT, dest=tmp, project_files=[staged],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        target = dest / "OffroadTire.fmu"
+        table = _variable_table()
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+            for item in src.infolist():
+                data = src.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = complete_model_description(data, table)
+                out.writestr(item, data)
+    return target
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dest", type=Path, default=ROOT / "dist", help="output folder (default: dist)")
+    args = parser.parse_args()
+    print(build(args.dest))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,193 @@
+"""Behaviour over time: slip relaxation, bulldozing build-up and terrain memory.
+
+Knows nothing of FMI. ``TransientTire.step(inputs, dt)`` takes the wheel-centre kinematics of one
+communication step and returns the contact state at its end. The state equations are linear first-order
+lags in time or travelled distance with inputs held over the step, integrated exactly (exponential
+update), so the result is stable for any step and converges as the step shrinks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
+
+from .contact import ContactState
+from .parameters import Soil, Tire
+from .steady import OperatingPoint, SteadyTire
+
+
+@dataclass
+class WheelInputs:
+    """Wheel-centre kinematics in the ground frame (ISO 8855: x, y horizontal, z up), SI units."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.4  # wheel-centre height, same datum as terrain_z
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+    yaw: float = 0.0
+    camber: float = 0.0  # accepted, not modelled (docs/physics.md "Camber")
+    omega: float = 0.0  # rim spin rate about the wheel y axis, positive rolling forward
+    load: float = 0.0  # prescribed vertical load, load mode only
+    terrain_z: float = 0.0  # height of the undisturbed soil surface
+    inflation_pressure: float = 241e3
+    prior_rut_depth: float = 0.0  # sinkage other wheels left in the ground under this wheel (m)
+    prior_passes: int = 0  # passes other wheels made over the ground under this wheel
+
+
+@dataclass
+class TransientState:
+    """Everything the tire remembers between steps (plain numbers: saved and restored as data)."""
+
+    slip_ratio: float = 0.0  # relaxed Wong slip
+    tan_slip_angle: float = 0.0  # relaxed tan(alpha)
+    bulldozing_force: float = 0.0  # built-up lateral bulldozing force, forward-travel frame (N)
+    bulldozing_Mx: float = 0.0
+    bulldozing_Mz: float = 0.0
+    travelled: float = 0.0  # distance rolled over the ground (m)
+    cell: tuple[int, int] | None = None  # terrain cell under the hub
+    cell_sinkage: float = 0.0  # deepest sinkage reached in that cell on this pass
+    initialised: bool = False
+
+
+class TerrainMemory:
+    """Ruts left on the ground: deepest sinkage and pass count per square cell, bounded in size.
+
+    The oldest cells are forgotten first once ``max_cells`` are stored (default 200 000 cells, 10 km of
+    track at 5 cm), so memory stays bounded over any run.
+    """
+
+    def __init__(self, cell_size: float = 0.05, max_cells: int = 200_000):
+        self.cell_size = cell_size
+        self.max_cells = max_cells
+        self.cells: OrderedDict[tuple[int, int], tuple[float, int]] = OrderedDict()
+
+    def key(self, x: float, y: float) -> tuple[int, int]:
+        return (math.floor(x / self.cell_size), math.floor(y / self.cell_size))
+
+    def get(self, key: tuple[int, int]) -> tuple[float, int]:
+        return self.cells.get(key, (0.0, 0))
+
+    def record_pass(self, key: tuple[int, int], sinkage: float) -> None:
+        depth, passes = self.cells.pop(key, (0.0, 0))
+        self.cells[key] = (max(depth, sinkage), passes + 1)
+        while len(self.cells) > self.max_cells:
+            self.cells.popitem(last=False)
+
+    def to_data(self) -> list:
+        return [[k[0], k[1], v[0], v[1]] for k, v in self.cells.items()]
+
+    def from_data(self, data: list) -> None:
+        self.cells = OrderedDict(((int(a), int(b)), (float(d), int(p))) for a, b, d, p in data)
+
+
+@dataclass
+class TransientResult:
+    state: ContactState
+    slip_ratio: float
+    slip_angle: float
+    pass_count: int
+    rut_depth: float  # deepest sinkage this wheel leaves in the ground under it (m)
+    travel_direction: int  # +1 forward, -1 reversing
+
+
+class TransientTire:
+    """One tire rolling over one soil, stepped in time."""
+
+    def __init__(self, tire: Tire, soil: Soil, *, mode: str = "kinematic", low_speed: float = 0.05,
+                 cell_size: float = 0.05, max_cells: int = 200_000):
+        self.model = SteadyTire(tire, soil)
+        self.mode = mode
+        self.low_speed = low_speed
+        self.terrain = TerrainMemory(cell_size, max_cells)
+        self.state = TransientState()
+
+    @property
+    def tire(self) -> Tire:
+        return self.model.tire
+
+    def set_soil(self, soil: Soil) -> None:
+        if soil != self.model.soil:
+            self.model = SteadyTire(self.model.tire, soil)
+
+    def step(self, w: WheelInputs, dt: float) -> TransientResult:
+        st, R = self.state, self.tire.unloaded_radius
+        c, s_ = math.cos(w.yaw), math.sin(w.yaw)
+        v_long = w.vx * c + w.vy * s_  # W-frame velocities
+        v_lat = -w.vx * s_ + w.vy * c
+        roll = w.omega * R
+        # evaluate in the frame of travel: reversing is forward travel of the wheel turned by 180 deg about z
+        direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
+        v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
+        v_min = self.low_speed
+        reference = max(abs(roll_x), v_x, v_min)
+        slip_target = max(-1.0, min(1.0, (roll_x - v_x) / reference))  # Wong slip for either sign
+        tan_target = v_y / max(v_x, v_min)
+        distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
+
+        if not st.initialised:
+            st.slip_ratio, st.tan_slip_angle, st.initialised = slip_target, tan_target, True
+        else:
+            # relaxation lengths: first-order lags in rolled distance, plus v_min so that they settle at rest
+            rate = (max(v_x, abs(roll_x)) + v_min) * dt
+            st.slip_ratio += (slip_target - st.slip_ratio) * -math.expm1(-rate / self.tire.relaxation_length_x)
+            st.tan_slip_angle += (tan_target - st.tan_slip_angle) * -math.expm1(-rate / self.tire.relaxation_length_y)
+        slip_angle = math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))
+
+        # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
+        key = self.terrain.key(w.x, w.y)
+        cell_depth, cell_passes = self.terrain.get(key)
+        memory = max(cell_depth, w.prior_rut_depth)
+        height = w.z - w.terrain_z
+        point = OperatingPoint(st.slip_ratio, slip_angle, memory, w.inflation_pressure)
+        if self.mode == "load":
+            state = self.model.at_load(w.load, point)
+        else:
+            state = self.model.at_height(height, point)
+
+        # lateral bulldozing builds up over travelled distance (seed 002 X_c, ref. 10.3)
+        gain = -math.expm1(-(distance + v_min * dt) / self.tire.bulldozing_length)
+        st.bulldozing_force += (state.bulldozing_force - st.bulldozing_force) * gain
+        bull_mx, bull_mz = state.bulldozing_Mx, state.bulldozing_Mz
+        st.bulldozing_Mx += (bull_mx - st.bulldozing_Mx) * gain
+        st.bulldozing_Mz += (bull_mz - st.bulldozing_Mz) * gain
+
+        # low-speed fade: horizontal forces vanish with the slip velocities at rest, so a wheel at rest stays
+        # at rest (no creep from the rolling-resistance term of the steady model)
+        fade = min(1.0, max(v_x, abs(roll_x), abs(v_y)) / v_min)
+        Fy = (state.lateral_shear_force + st.bulldozing_force) * fade
+        Mx = (state.Mx - bull_mx + st.bulldozing_Mx) * fade
+        Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
+        Fx, My = state.Fx * fade, state.My * fade
+        out = replace(state, Fx=direction * Fx, Fy=direction * Fy, Mx=direction * Mx, My=direction * My, Mz=Mz,
+                      bulldozing_force=direction * st.bulldozing_force * fade)
+
+        # terrain: when the hub leaves a cell, the cell remembers this pass
+        if st.cell is None:
+            st.cell, st.cell_sinkage = key, 0.0
+        if key != st.cell:
+            self.terrain.record_pass(st.cell, st.cell_sinkage)
+            st.cell, st.cell_sinkage = key, 0.0
+        if state.Fz > 0.0:
+            st.cell_sinkage = max(st.cell_sinkage, state.sinkage)
+        st.travelled += distance
+        passes = max(cell_passes, w.prior_passes) + (1 if state.Fz > 0.0 else 0)
+        return TransientResult(out, st.slip_ratio,
+                               math.atan2(v_lat, max(abs(v_long), v_min)), passes,
+                               max(memory, st.cell_sinkage), direction)
+
+    # --- state as data ------------------------------------------------------------------------
+    def to_data(self) -> dict:
+        st = self.state
+        return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
+                          st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
+                          st.initialised], "terrain": self.terrain.to_data()}
+
+    def from_data(self, data: dict) -> None:
+        s = data["state"]
+        cell = s[6]
+        self.state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
+                                    float(s[7]), bool(s[8]))
+        self.terrain.from_data(data["terrain"])
