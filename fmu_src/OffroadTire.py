@@ -111,6 +111,8 @@ VARIABLES = [
     ("gross_traction", "Real", "output", "continuous", "N", None, None, None, "gross traction (in Fx)"),
 ]
 
+_SOIL_NAMES = [f"soil.{name}" for name, _, _ in _SOIL_INPUTS] + ["soil.reece"]
+_REAL_INPUTS = [row[0] for row in VARIABLES if row[2] == "input" and row[1] == "Real"]
 _PY = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output, "parameter": Fmi2Causality.parameter}
 _VARIABILITY = {"continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete,
@@ -131,7 +133,8 @@ class OffroadTire(Fmi2Slave):
         self.overridden: set[str] = set()
         self.model: TransientTire | None = None
         self.soil = None
-        self.failed = False
+        self._soil_key = None
+        self._soil_current = None
         for name, typ, causality, variability, unit, low, high, start, text in VARIABLES:
             self.values[name] = _CAST[typ](start) if start is not None else _CAST[typ]()
             var = _PY[typ](name, causality=_CAUSALITY[causality], variability=_VARIABILITY[variability],
@@ -192,15 +195,19 @@ class OffroadTire(Fmi2Slave):
             raise
 
     def _soil_from_inputs(self):
-        values = {key: self.values[f"soil.{name}"] for name, key, _ in _SOIL_INPUTS}
-        form = "reece" if self.values["soil.reece"] else "bekker"
-        return self.soil.replace(pressure_sinkage=form, **values)
+        key = tuple(self.values[name] for name in _SOIL_NAMES)
+        if key != self._soil_key:  # validate and rebuild only when the host changed the soil
+            values = {k: self.values[f"soil.{name}"] for name, k, _ in _SOIL_INPUTS}
+            form = "reece" if self.values["soil.reece"] else "bekker"
+            self._soil_current = self.soil.replace(pressure_sinkage=form, **values)
+            self._soil_key = key
+        return self._soil_current
 
     # --- stepping -------------------------------------------------------------------------------
     def _inputs(self) -> WheelInputs:
         v = self.values
-        for name, typ, causality, *_ in VARIABLES:
-            if causality == "input" and typ == "Real" and not math.isfinite(v[name]):
+        for name in _REAL_INPUTS:
+            if not math.isfinite(v[name]):
                 raise ValueError(f"input {name} = {v[name]!r} is not finite")
         return WheelInputs(v["wheel.x"], v["wheel.y"], v["wheel.z"], v["wheel.vx"], v["wheel.vy"], v["wheel.vz"],
                            v["wheel.yaw"], v["wheel.camber"], v["wheel.omega"], v["wheel.Fz"], v["terrain.z"],
@@ -226,11 +233,11 @@ class OffroadTire(Fmi2Slave):
         if not (math.isfinite(step_size) and step_size >= 0.0):
             self.log(f"communication step {step_size!r} s is not a finite non-negative number", Fmi2Status.error)
             return False
-        snapshot = self.model.to_data()
+        snapshot = self.model.state.copy()  # the terrain is only written after a successful evaluation
         try:
             self._evaluate(step_size)
         except ValueError as exc:
-            self.model.from_data(snapshot)  # a discarded step leaves the state as it was
+            self.model.state = snapshot  # a discarded step leaves the state as it was
             self.log(f"step at t = {current_time:g} s discarded: {exc}", Fmi2Status.discard)
             return False
         return True

@@ -51,6 +51,9 @@ class TransientState:
     cell_sinkage: float = 0.0  # deepest sinkage reached in that cell on this pass
     initialised: bool = False
 
+    def copy(self) -> "TransientState":
+        return replace(self)
+
 
 class TerrainMemory:
     """Ruts left on the ground: deepest sinkage and pass count per square cell, bounded in size.
