@@ -13,6 +13,9 @@ from fmpy.fmi2 import (FMU2Slave, addLoggerProxy, calloc, fmi2CallbackAllocateMe
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2OK, free)
 
 
+_KEEP_ALIVE: list = []
+
+
 class Instance:
     def __init__(self, fmu_path, name="tire", parameters=None, start=0.0, logger=None):
         self.md = read_model_description(str(fmu_path))
@@ -74,8 +77,14 @@ class Instance:
         return status
 
     def close(self):
+        # free the instance even when terminate fails (after a failed initialisation); the logger callback
+        # is kept alive for the process lifetime, since the FMU may still call it while being freed
+        _KEEP_ALIVE.append(self.callbacks)
         try:
             self.fmu.terminate()
+        except FMICallException:
+            pass
+        try:
             self.fmu.freeInstance()
         finally:
             shutil.rmtree(self.dir, ignore_errors=True)
