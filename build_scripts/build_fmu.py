@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import shutil
 import sys
 import tempfile
@@ -108,13 +109,15 @@ def build(dest: Path) -> Path:
         raw = FmuBuilder.build_FMU(SCRIPT, dest=tmp, project_files=[staged],
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         target = dest / "OffroadTire.fmu"
+        partial = dest / f".OffroadTire.{os.getpid()}.fmu"  # written aside, then renamed: readers never see half a zip
         table = _variable_table()
-        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
             for item in src.infolist():
                 data = src.read(item.filename)
                 if item.filename == "modelDescription.xml":
                     data = complete_model_description(data, table)
                 out.writestr(item, data)
+        os.replace(partial, target)
     return target
 
 
