@@ -8,23 +8,54 @@ writes the model description's units, min/max and structure from it. docs/fmu.md
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
+import sys
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.enums import Fmi2Initial
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from offroad_tire import load_soil, load_tire
-from offroad_tire.parameters import SOIL_SPECS, TIRE_SPECS
-from offroad_tire.transient import TransientTire, WheelInputs
+_PACKAGE = "offroad_tire_fmu"
 
-DEFAULT_SOIL = "dry_sand_seed000"
-DEFAULT_TIRE = "contitrac_suv_p265_70r17"
-_DEF_SOIL = load_soil(DEFAULT_SOIL)
-_DEF_TIRE = load_tire(DEFAULT_TIRE)
+
+def _load_physics_package() -> None:
+    """Import the physics package shipped next to this file, under a private name.
+
+    fmpy extracts each run of an FMU to a new folder and deletes it afterwards, and pythonfmu executes this
+    module again for a new copy; a package cached from a deleted folder then fails to read its data (and
+    pythonfmu 0.7.0 crashes on an import error). So the package always comes from this folder, and its name
+    cannot clash with an ``offroad_tire`` the host itself imported.
+    """
+    folder = os.path.join(os.path.dirname(os.path.abspath(__file__)), "offroad_tire")
+    for name in [n for n in sys.modules if n == _PACKAGE or n.startswith(_PACKAGE + ".")]:
+        del sys.modules[name]
+    spec = importlib.util.spec_from_file_location(_PACKAGE, os.path.join(folder, "__init__.py"),
+                                                  submodule_search_locations=[folder])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[_PACKAGE] = module
+    spec.loader.exec_module(module)
+
+
+# pythonfmu 0.7.0 executes this file again for every new instance, in the namespace of the module it imported
+# first (whose folder a host such as fmpy.simulate_fmu may have deleted since): the package and the defaults are
+# loaded on the first execution only, and instances read their data files from their own resources folder.
+if "_DEF_TIRE" not in globals():
+    _load_physics_package()
+    # the same pythonfmu version drops one reference to this module's namespace per instance it creates; these
+    # references keep the namespace alive for 100 000 instances
+    _NAMESPACE_ANCHOR = [globals()] * 100_000
+    from offroad_tire_fmu import load_soil, load_tire
+    from offroad_tire_fmu.parameters import SOIL_SPECS, TIRE_SPECS
+    from offroad_tire_fmu.transient import TransientTire, WheelInputs
+
+    DEFAULT_SOIL = "dry_sand_seed000"
+    DEFAULT_TIRE = "contitrac_suv_p265_70r17"
+    _DEF_SOIL = load_soil(DEFAULT_SOIL)
+    _DEF_TIRE = load_tire(DEFAULT_TIRE)
 
 # name, type, causality, variability, unit, min, max, start, description
 # causality: input / output / parameter; variability: continuous / discrete / fixed / tunable
@@ -109,10 +140,19 @@ VARIABLES = [
      "lateral bulldozing force (contained in Fy)"),
     ("lateral_shear_force", "Real", "output", "continuous", "N", None, None, None, "lateral shear force (in Fy)"),
     ("gross_traction", "Real", "output", "continuous", "N", None, None, None, "gross traction (in Fx)"),
+    ("last_message", "String", "output", "discrete", None, None, None, None,
+     "last warning or error message, empty if none (readable when debug logging is off)"),
 ]
 
 _SOIL_NAMES = [f"soil.{name}" for name, _, _ in _SOIL_INPUTS] + ["soil.reece"]
-_REAL_INPUTS = [row[0] for row in VARIABLES if row[2] == "input" and row[1] == "Real"]
+# (name, low, high, unit) of every numeric input, checked each step: an unbounded input must still be finite
+_INPUT_LIMITS = [(row[0], -math.inf if row[5] is None else row[5], math.inf if row[6] is None else row[6], row[4] or "")
+                 for row in VARIABLES if row[2] == "input" and row[1] in ("Real", "Integer")]
+
+
+def _fmt(value) -> str:
+    return "-inf" if value is None else f"{value:g}"
+
 _PY = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output, "parameter": Fmi2Causality.parameter}
 _VARIABILITY = {"continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete,
@@ -121,6 +161,18 @@ _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _TIRE_OVERRIDES = {"tire.radius": "unloaded_radius", "tire.width": "width",
                    "tire.relaxation_length_x": "relaxation_length_x",
                    "tire.relaxation_length_y": "relaxation_length_y", "tire.bulldozing_length": "bulldozing_length"}
+
+
+# pythonfmu 0.7.0 turns an exception escaping into the C++ layer into fmi2Fatal and, on the way, drops one
+# reference to the slave, its class and its log queue that the instance destructor drops again (a use-after-free
+# that crashed hosts at fmi2FreeInstance). A deliberate failure therefore first parks one extra reference to each
+# here; everything else is caught inside the slave. One entry per failure, so it stays small.
+_FAILED: list = []
+STATE_FORMAT = "OffroadTire-state-1"
+
+
+class FmuError(Exception):
+    """A rejected request; the message has already been logged."""
 
 
 class OffroadTire(Fmi2Slave):
@@ -142,6 +194,17 @@ class OffroadTire(Fmi2Slave):
                            **({"initial": Fmi2Initial.exact} if causality == "parameter" else {}))
             self.register_variable(var, nested=False)
 
+    def _fail(self, message: str):
+        """Log an error and reject the current FMI call (pythonfmu reports it as fmi2Fatal)."""
+        self.values["last_message"] = message
+        self.log(message, Fmi2Status.error)
+        _FAILED.append((self, type(self), self.log_queue))
+        raise FmuError(message)
+
+    def _report(self, message: str, status: Fmi2Status) -> None:
+        self.values["last_message"] = message
+        self.log(message, status)
+
     def _getter(self, name):
         return lambda: self.values[name]
 
@@ -150,49 +213,67 @@ class OffroadTire(Fmi2Slave):
 
         def set_value(value):
             if self.model is not None and variability == "fixed":
-                self.log(f"{name} is a fixed parameter: it cannot be changed after initialisation "
-                         f"(value {value!r} ignored)", Fmi2Status.error)
-                raise ValueError(f"{name} is fixed after initialisation")
+                self._fail(f"{name} is a fixed parameter: it cannot be changed after initialisation "
+                           f"(value {value!r} rejected)")
             self.values[name] = cast(value)
             self.overridden.add(name)
         return set_value
 
     # --- initialisation -------------------------------------------------------------------------
-    def _path(self, text: str) -> str:
-        # a path relative to the FMU's resources first, then as given (catalogue names resolve in the loader)
-        if self.resources and not os.path.isabs(text) and text.endswith(".toml"):
-            candidate = os.path.join(self.resources, text)
+    def _path(self, kind: str, text: str) -> str:
+        # a catalogue name or a relative path is looked up in this instance's resources, then taken as given
+        if self.resources and not os.path.isabs(text):
+            name = text if text.endswith(".toml") else os.path.join("offroad_tire", "data", f"{kind}s", text + ".toml")
+            candidate = os.path.join(self.resources, name)
             if os.path.isfile(candidate):
                 return candidate
         return text
 
+    def _check_ranges(self, causality: str) -> None:
+        """Every value of the given causality inside its declared range (the contract of the model description)."""
+        for name, typ, caus, _, unit, low, high, _, _ in VARIABLES:
+            if caus != causality or typ not in ("Real", "Integer"):
+                continue
+            value = self.values[name]
+            if typ == "Real" and not math.isfinite(value):
+                raise ValueError(f"{causality} {name} = {value!r} is not finite")
+            if (low is not None and value < low) or (high is not None and value > high):
+                raise ValueError(f"{causality} {name} = {value!r} {unit or ''} is outside the allowed range "
+                                 f"[{_fmt(low)}, {_fmt(high)}]")
+
     def exit_initialization_mode(self):
         try:
-            mode = self.values["contact_mode"]
-            if mode not in ("kinematic", "load"):
-                raise ValueError(f"contact_mode = {mode!r}; allowed: 'kinematic', 'load'")
-            tire = load_tire(self._path(self.values["tire_file"]))
-            tire = tire.replace(**{key: self.values[name] for name, key in _TIRE_OVERRIDES.items()
-                                   if name in self.overridden})
-            soil = load_soil(self._path(self.values["soil_file"]))
-            for name, key, _ in _SOIL_INPUTS:  # soil inputs not set by the host start from the soil file
-                if f"soil.{name}" not in self.overridden:
-                    self.values[f"soil.{name}"] = getattr(soil, key)
-            if "soil.reece" not in self.overridden:
-                self.values["soil.reece"] = soil.pressure_sinkage == "reece"
-            if "tire.pressure" not in self.overridden:
-                self.values["tire.pressure"] = tire.inflation_pressure
-            for name, key in _TIRE_OVERRIDES.items():
-                self.values[name] = getattr(tire, key)
-            self.soil = soil
-            self.model = TransientTire(tire, self._soil_from_inputs(), mode=mode, low_speed=self.values["low_speed"],
-                                       cell_size=self.values["terrain.cell_size"],
-                                       max_cells=self.values["terrain.max_cells"])
-            self._evaluate(0.0)
-        except ValueError as exc:
-            self.model = None
-            self.log(f"initialisation failed: {exc}", Fmi2Status.error)
+            self._initialise()
+        except FmuError:
             raise
+        except Exception as exc:  # a bad parameter or file: the instance stays uninitialised
+            self.model = None
+            self._fail(f"initialisation failed: {exc}")
+
+    def _initialise(self):
+        self._check_ranges("parameter")
+        mode = self.values["contact_mode"]
+        if mode not in ("kinematic", "load"):
+            raise ValueError(f"contact_mode = {mode!r}; allowed: 'kinematic', 'load'")
+        tire = load_tire(self._path("tire", self.values["tire_file"]))
+        tire = tire.replace(**{key: self.values[name] for name, key in _TIRE_OVERRIDES.items()
+                               if name in self.overridden})
+        soil = load_soil(self._path("soil", self.values["soil_file"]))
+        for name, key, _ in _SOIL_INPUTS:  # soil inputs not set by the host start from the soil file
+            if f"soil.{name}" not in self.overridden:
+                self.values[f"soil.{name}"] = getattr(soil, key)
+        if "soil.reece" not in self.overridden:
+            self.values["soil.reece"] = soil.pressure_sinkage == "reece"
+        if "tire.pressure" not in self.overridden:
+            self.values["tire.pressure"] = tire.inflation_pressure
+        for name, key in _TIRE_OVERRIDES.items():
+            self.values[name] = getattr(tire, key)
+        self._inputs()  # inputs set before initialisation are checked against their ranges by their FMU names
+        self.soil = soil
+        self.model = TransientTire(tire, self._soil_from_inputs(), mode=mode, low_speed=self.values["low_speed"],
+                                   cell_size=self.values["terrain.cell_size"],
+                                   max_cells=self.values["terrain.max_cells"])
+        self._evaluate(0.0)
 
     def _soil_from_inputs(self):
         key = tuple(self.values[name] for name in _SOIL_NAMES)
@@ -206,9 +287,12 @@ class OffroadTire(Fmi2Slave):
     # --- stepping -------------------------------------------------------------------------------
     def _inputs(self) -> WheelInputs:
         v = self.values
-        for name in _REAL_INPUTS:
-            if not math.isfinite(v[name]):
-                raise ValueError(f"input {name} = {v[name]!r} is not finite")
+        for name, low, high, unit in _INPUT_LIMITS:
+            value = v[name]
+            if not (low <= value <= high):  # also false for NaN
+                what = "is not finite" if not math.isfinite(value) else \
+                    f"is outside the allowed range [{_fmt(low)}, {_fmt(high)}] {unit}".rstrip()
+                raise ValueError(f"input {name} = {value!r} {what}")
         return WheelInputs(v["wheel.x"], v["wheel.y"], v["wheel.z"], v["wheel.vx"], v["wheel.vy"], v["wheel.vz"],
                            v["wheel.yaw"], v["wheel.camber"], v["wheel.omega"], v["wheel.Fz"], v["terrain.z"],
                            v["tire.pressure"], v["terrain.rut_depth"], v["terrain.passes"])
@@ -228,38 +312,54 @@ class OffroadTire(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self.model is None:
-            self.log("doStep before a successful initialisation", Fmi2Status.error)
+            self._report("doStep before a successful initialisation", Fmi2Status.error)
             return False
         if not (math.isfinite(step_size) and step_size >= 0.0):
-            self.log(f"communication step {step_size!r} s is not a finite non-negative number", Fmi2Status.error)
+            self._report(f"communication step {step_size!r} s is not a finite non-negative number", Fmi2Status.error)
             return False
         snapshot = self.model.state.copy()  # the terrain is only written after a successful evaluation
         try:
             self._evaluate(step_size)
-        except ValueError as exc:
+        except Exception as exc:  # bad input (ValueError) or a model failure: never escapes into pythonfmu
             self.model.state = snapshot  # a discarded step leaves the state as it was
-            self.log(f"step at t = {current_time:g} s discarded: {exc}", Fmi2Status.discard)
+            kind = "" if isinstance(exc, ValueError) else f"internal error {type(exc).__name__}: "
+            self._report(f"step at t = {current_time:g} s discarded: {kind}{exc}", Fmi2Status.discard)
             return False
         return True
 
     # --- FMU state: every internal state as plain data (JSON), never pickle ------------------------
     def _get_fmu_state(self):
-        return {"values": dict(self.values), "overridden": sorted(self.overridden),
+        return {"format": STATE_FORMAT, "values": dict(self.values), "overridden": sorted(self.overridden),
                 "model": self.model.to_data() if self.model is not None else None}
 
     def _set_fmu_state(self, state):
         try:
-            values = state["values"]
-            if set(values) != set(self.values):
-                raise ValueError("variables do not match this FMU")
-            for name, typ, *_ in VARIABLES:
-                self.values[name] = _CAST[typ](values[name])
-            self.overridden = set(state["overridden"])
-            if state["model"] is not None and self.model is not None:
+            self._restore(state)
+        except Exception as exc:  # corrupted or foreign: the instance keeps its current state
+            self._fail(f"FMU state rejected: {exc}")
+
+    def _restore(self, state) -> None:
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+            reason = state.get("rejected") if isinstance(state, dict) and "rejected" in state else \
+                f"not an {STATE_FORMAT} state"
+            raise ValueError(reason)
+        values = state["values"]
+        if not isinstance(values, dict) or set(values) != set(self.values):
+            raise ValueError("its variables do not match this FMU")
+        restored = {name: _CAST[typ](values[name]) for name, typ, *_ in VARIABLES}
+        overridden = set(state["overridden"])
+        if not overridden <= set(self.values):
+            raise ValueError("it overrides variables this FMU does not have")
+        if (state["model"] is None) != (self.model is None):
+            raise ValueError("it was taken in another phase (before/after initialisation) than this instance")
+        if self.model is not None:  # parse into the model, put the old state back if the data are bad
+            old_state, old_cells = self.model.state, self.model.terrain.cells
+            try:
                 self.model.from_data(state["model"])
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            self.log(f"FMU state rejected: {exc}", Fmi2Status.error)
-            raise ValueError(f"FMU state rejected: {exc}") from None
+            except Exception:
+                self.model.state, self.model.terrain.cells = old_state, old_cells
+                raise
+        self.values, self.overridden = restored, overridden
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
@@ -267,4 +367,9 @@ class OffroadTire(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):
-        return json.loads(data.decode("utf-8"))
+        # called on the class, so a failure here cannot be made safe: bad bytes become a marker that
+        # fmi2SetFMUstate rejects with a message
+        try:
+            return json.loads(data.decode("utf-8"))
+        except Exception as exc:
+            return {"rejected": f"the serialized state is not valid UTF-8 JSON ({type(exc).__name__})"}

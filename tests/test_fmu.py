@@ -153,9 +153,9 @@ def test_state_save_restore_repeats_bit_identical(tire_fmu):
     assert run() == first
 
 
-@pytest.mark.parametrize("name, value, text", [("tire.radius", -0.4, "unloaded_radius"),
-                                               ("soil.friction_angle", math.radians(95), "friction_angle"),
-                                               ("soil.n", 0.0, "n"),
+@pytest.mark.parametrize("name, value, text", [("tire.radius", -0.4, "tire.radius = -0.4"),
+                                               ("soil.friction_angle", math.radians(95), "soil.friction_angle"),
+                                               ("soil.n", 0.0, "soil.n = 0"),
                                                ("contact_mode", "sideways", "contact_mode"),
                                                ("soil_file", "no_such_soil", "no_such_soil")])
 def test_bad_parameters_fail_initialisation_with_a_message(fmu_path, name, value, text):

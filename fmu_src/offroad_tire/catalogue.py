@@ -23,13 +23,12 @@ Every error names the file, the key, the value and what is allowed.
 from __future__ import annotations
 
 import tomllib
-from importlib import resources
 from pathlib import Path
 
 from .parameters import SLIP_SINKAGE_FORMS, SOIL_FORMS, SOIL_SPECS, TIRE_SPECS, Soil, Spec, Tire
 from .units import STANDARD_GRAVITY, UNITS
 
-_DATA = resources.files("offroad_tire") / "data"
+_DATA = Path(__file__).resolve().parent / "data"  # by file, so a copy of the package under another name works
 _TOP_KEYS = {
     "soil": {"kind", "name", "title", "source", "pressure_sinkage", "slip_sinkage", "parameters", "notes"},
     "tire": {"kind", "name", "title", "source", "parameters", "notes"},
