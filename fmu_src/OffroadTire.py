@@ -289,7 +289,7 @@ class OffroadTire(Fmi2Slave):
         v = self.values
         for name, low, high, unit in _INPUT_LIMITS:
             value = v[name]
-            if not (low <= value <= high):  # also false for NaN
+            if not (low <= value <= high) or value - value != 0:  # NaN fails the first, +-inf the second
                 what = "is not finite" if not math.isfinite(value) else \
                     f"is outside the allowed range [{_fmt(low)}, {_fmt(high)}] {unit}".rstrip()
                 raise ValueError(f"input {name} = {value!r} {what}")

@@ -53,6 +53,14 @@ class Instance:
             else:
                 self.fmu.setString([self.vr[name]], [str(value)])
 
+    def reset(self, start=0.0):
+        """fmi2Reset, then back into initialisation mode (parameters may be set again)."""
+        self.fmu.reset()
+        self.time = start
+        self.fmu.setupExperiment(startTime=start)
+        self.fmu.enterInitializationMode()
+        return self
+
     def initialise(self):
         self.fmu.exitInitializationMode()
         return self
@@ -63,7 +71,8 @@ class Instance:
             typ = self.types[name]
             getter = {"Real": self.fmu.getReal, "Integer": self.fmu.getInteger,
                       "Boolean": self.fmu.getBoolean, "String": self.fmu.getString}[typ]
-            out.append(getter([self.vr[name]])[0])
+            value = getter([self.vr[name]])[0]
+            out.append(value.decode() if isinstance(value, bytes) else value)
         return out if len(out) > 1 else out[0]
 
     def step(self, dt):

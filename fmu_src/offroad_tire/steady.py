@@ -15,6 +15,10 @@ from .contact import ContactModel, ContactState
 from .parameters import Soil, Tire
 
 MAX_ENTRY_ANGLE = math.radians(85.0)  # bracket of the load solve (ref. 5.6 numerical note)
+# D20: the carcass deflects at most half its section height; soft-soil tire tests run at about 35 % (ref. 9.5,
+# WES 1976). Beyond it the carcass nears the rim and the flat is pushed into the soil instead, so the vertical
+# force keeps growing with hub depth (an unbounded deflection made it fall, even below zero, on stiff clay).
+MAX_DEFLECTION_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -67,7 +71,7 @@ class SteadyTire:
         # eq. 2.4 first branch). delta grows continuously from zero, so the forces are continuous.
         depth_limit = law.depth_at(p_i + tire.carcass_pressure)
         R = tire.unloaded_radius
-        deflection = max(0.0, R - hub_height - depth_limit)
+        deflection = min(max(0.0, R - hub_height - depth_limit), MAX_DEFLECTION_FRACTION * tire.section_height)
         if deflection <= 0.0:
             return model.evaluate(hub_height, s, point.slip_angle, law=law)
 
