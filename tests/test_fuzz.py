@@ -8,12 +8,10 @@ Mohr-Coulomb bound stated in `_force_bound`.
 
 import math
 
-import pytest
 from fmpy.fmi2 import fmi2Discard, fmi2OK
+from fmu_driver import Instance
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-
-from fmu_driver import Instance
 from offroad_tire import load_soil
 
 R = 0.4

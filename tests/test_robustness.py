@@ -7,7 +7,6 @@ readable as the `last_message` output.
 """
 
 import json
-import math
 import subprocess
 import sys
 import textwrap
@@ -16,13 +15,12 @@ from pathlib import Path
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2OK
-
 from fmu_driver import Instance
 from test_fmu import rolling
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fmu_src"))
-from OffroadTire import VARIABLES  # noqa: E402  the variable table is the documented contract
+from OffroadTire import VARIABLES
 
 REJECTED = (3, 4)  # fmi2Error or fmi2Fatal: the call failed
 
@@ -243,7 +241,7 @@ def test_many_instances_in_one_process_match_one_at_a_time(fmu_path, count):
 
 def _run_isolated(code: str):
     # in a child process, so that a crash is a failed test and not a dead test run
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, check=False,
                           timeout=300, cwd=ROOT)
 
 
