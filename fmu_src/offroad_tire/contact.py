@@ -55,6 +55,8 @@ class ContactState:
     slip_angle: float
     exponent: float  # slip-sinkage exponent used (-)
     rut_surface: float  # depth of the surface the tire met (0 on virgin soil, the old rut otherwise) (m)
+    lateral_deflection: float = 0.0  # f_s = C_l F_y: contact patch offset from the wheel plane, W y (m)
+    section_flat_width: float = 0.0  # Rotta cross-section: width of the carcass flat (m), 0 when rigid
 
 
 class ContactModel:
@@ -175,8 +177,12 @@ class ContactModel:
         bull_mz = -sin_a * float(np.dot(dx, x * (q_g + q_c)))
 
         x_r = float(self._radius(np.array(theta_r), deflection)) * math.sin(theta_r)
+        # Karafiath's lateral deflection (seed 004, ref. 9.2): the patch moves sideways by f_s = C_l F_y, so the
+        # vertical force acts off the wheel plane. Its effect on the lateral slip velocity is neglected (V_py).
+        lateral_offset = tire.lateral_compliance * (Fys + Fyb)
         return ContactState(
-            Fx=gross - compaction, Fy=Fys + Fyb, Fz=Fz, Mx=Mx + bull_mx, My=-torque, Mz=Mz + bull_mz,
+            Fx=gross - compaction, Fy=Fys + Fyb, Fz=Fz, Mx=Mx + bull_mx + lateral_offset * Fz, My=-torque,
+            Mz=Mz + bull_mz,
             sinkage=float(np.max(r * cos_t)) - hub_height if deflection > 0.0 else R - hub_height,
             entry_angle=theta_f, exit_angle=theta_r, max_stress_angle=theta_m,
             max_normal_stress=float(sigma_front[0]),
@@ -185,6 +191,7 @@ class ContactModel:
             lateral_shear_force=Fys, bulldozing_force=Fyb, bulldozing_Mx=bull_mx, bulldozing_Mz=bull_mz,
             driving_torque=torque,
             slip_ratio=s, slip_angle=slip_angle, exponent=law.n, rut_surface=law.rut_surface,
+            lateral_deflection=lateral_offset,
         )
 
     def _airborne(self, hub_height, s, slip_angle, law, deflection) -> ContactState:

@@ -73,6 +73,8 @@ TIRE_SPECS: dict[str, Spec] = {
     "relaxation_length_x": Spec("m", 1e-3, 5.0, "longitudinal relaxation length", 0.1),
     "relaxation_length_y": Spec("m", 1e-3, 5.0, "lateral relaxation length", 0.3),
     "bulldozing_length": Spec("m", 1e-3, 20.0, "travel over which lateral bulldozing builds up (seed 002 X_c)", 0.6),
+    "lateral_compliance": Spec("m/N", 0.0, 1e-3, "lateral carcass compliance C_l, f_s = C_l F_y (seed 004, ref. 9.2); "
+                               "0: laterally rigid", 0.0),
 }
 
 
@@ -182,6 +184,7 @@ class Tire:
     relaxation_length_x: float
     relaxation_length_y: float
     bulldozing_length: float
+    lateral_compliance: float
     source: str = ""
 
     @classmethod

@@ -7,11 +7,12 @@ the flexible shape when the soil pressure exceeds what the inflated carcass carr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from scipy.optimize import brentq
 
 from .contact import ContactModel, ContactState
+from .cross_section import section
 from .parameters import Soil, Tire
 
 MAX_ENTRY_ANGLE = math.radians(85.0)  # bracket of the load solve (ref. 5.6 numerical note)
@@ -91,7 +92,11 @@ class SteadyTire:
             if abs(state.Fz - load) <= 1e-9 * max(load, 1.0):
                 break
             load = state.Fz
-        return state
+        # the deflected carcass section (seed 004 Rotta, ref. 9.3), reported: the contact integrals keep the full
+        # width b of seed 000's formulation (D21)
+        shape = section(min(tire.section_height, tire.width), tire.width, deflection,
+                        max(-0.5 * tire.section_height, min(state.lateral_deflection, 0.5 * tire.section_height)))
+        return replace(state, section_flat_width=shape.flat_width)
 
     # --- load pose --------------------------------------------------------------------------------
     def at_load(self, load: float, point: OperatingPoint = OperatingPoint()) -> ContactState:
