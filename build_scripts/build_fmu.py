@@ -30,6 +30,7 @@ BASE_UNITS = {
     "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
     "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "Pa": {"kg": 1, "m": -1, "s": -2},
     "N/m^3": {"kg": 1, "m": -2, "s": -2}, "1": {}, "N/m^(n+1)": None, "N/m^(n+2)": None,
+    "N/m": {"kg": 1, "s": -2}, "m^2": {"m": 2},
 }
 
 
@@ -102,21 +103,41 @@ def complete_model_description(xml_text: bytes, table) -> bytes:
 
 
 def build(dest: Path) -> Path:
+    # C/C++ hosts on Linux (docs/c_hosts.md): the binary gets libpython as a dependency (build_scripts/elf_python.py)
+    # and the resources get python_env.py, imported first by OffroadTire.py, with python_env.json beside it
+    helpers = str(Path(__file__).resolve().parent)
+    if helpers not in sys.path:
+        sys.path.insert(0, helpers)
+    from elf_python import environment_json, link_libpython
+
+    bootstrap = ROOT / "fmu_src" / "python_env.py"
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         staged = Path(tmp) / "offroad_tire"
         shutil.copytree(PACKAGE, staged, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-        raw = FmuBuilder.build_FMU(SCRIPT, dest=tmp, project_files=[staged],
+        raw = FmuBuilder.build_FMU(SCRIPT, dest=tmp, project_files=[staged, bootstrap],
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         target = dest / "OffroadTire.fmu"
         partial = dest / f".OffroadTire.{os.getpid()}.fmu"  # written aside, then renamed: readers never see half a zip
         table = _variable_table()
-        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
-            for item in src.infolist():
-                data = src.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = complete_model_description(data, table)
-                out.writestr(item, data)
+        try:
+            with zipfile.ZipFile(raw) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
+                names = src.namelist()
+                if "resources/python_env.py" not in names:
+                    raise RuntimeError("pythonfmu did not place python_env.py in the FMU resources")
+                for item in src.infolist():
+                    data = src.read(item.filename)
+                    if item.filename == "modelDescription.xml":
+                        data = complete_model_description(data, table)
+                    elif (item.filename.startswith("binaries/linux64/") and item.filename.endswith(".so")
+                          and sys.platform.startswith("linux")):
+                        data = link_libpython(data)  # DT_NEEDED libpython + RUNPATH: loads in a C host
+                    out.writestr(item, data)
+                # the build environment's site-packages, as data for python_env.py (docs/c_hosts.md)
+                out.writestr("resources/python_env.json", environment_json())
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
         os.replace(partial, target)
     return target
 

@@ -8,6 +8,7 @@ writes the model description's units, min/max and structure from it. docs/fmu.md
 
 from __future__ import annotations
 
+import python_env  # noqa: F401,I001  first: non-Python hosts find libpython's symbols and numpy (docs/c_hosts.md)
 import importlib.util
 import json
 import math
