@@ -32,11 +32,12 @@ _DATA = Path(__file__).resolve().parent / "data"  # by file, so a copy of the pa
 _TOP_KEYS = {
     "soil": {"kind", "name", "title", "source", "pressure_sinkage", "slip_sinkage", "parameters", "notes"},
     "tire": {"kind", "name", "title", "source", "parameters", "notes"},
+    "stiremod": {"kind", "name", "title", "source", "saturation", "parameters", "notes"},  # stiremod.py
 }
 
 
 def catalogue_dir(kind: str) -> Path:
-    """Folder of the packaged ``kind`` files ("soil" or "tire")."""
+    """Folder of the packaged ``kind`` files ("soil", "tire" or "stiremod")."""
     return Path(str(_DATA / f"{kind}s"))
 
 
@@ -58,6 +59,16 @@ def resolve(kind: str, name_or_path: str | Path) -> Path:
         f"{kind} file {str(name_or_path)!r} not found (give a path to a .toml file or one of: "
         f"{', '.join(list_catalogue(kind))})"
     )
+
+
+def read_property_file(kind: str, path: Path) -> dict:
+    """The checked top level of a property file of ``kind`` (for loaders outside this module)."""
+    return _read(kind, path)
+
+
+def convert_parameters(path: Path, raw: dict, specs: dict[str, Spec]) -> dict:
+    """``[parameters]`` entries converted to the SI units of ``specs`` (unknown keys are errors)."""
+    return _convert(path, raw, specs, {})
 
 
 def _read(kind: str, path: Path) -> dict:

@@ -94,6 +94,11 @@ class TransientResult:
     pass_count: int
     rut_depth: float  # deepest sinkage this wheel leaves in the ground under it (m)
     travel_direction: int  # +1 forward, -1 reversing
+    # filled by the empirical models and the rim-slip wrapper (docs/models.md); defaults fit the ideal bead
+    out_of_range: bool = False  # an empirical fit was clamped (sand_mf)
+    rim_slip_rate: float = 0.0  # seed 003 eqs. 1-2 as a fraction (0 = bead sticks)
+    carcass_omega: float | None = None  # tire (carcass) spin rate when it differs from the rim's (rad/s)
+    bead_torque_limit: float = math.inf  # torque the bead can transmit (N m); inf = ideal bead
 
 
 class TransientTire:
@@ -115,7 +120,17 @@ class TransientTire:
         if soil != self.model.soil:
             self.model = SteadyTire(self.model.tire, soil)
 
-    def step(self, w: WheelInputs, dt: float) -> TransientResult:
+    def step(self, w: WheelInputs, dt: float, *, commit: bool = True) -> TransientResult:
+        """Advance by ``dt``; ``commit=False`` evaluates the same step and leaves state and terrain untouched."""
+        if not commit:
+            saved = self.state.copy()
+            try:
+                return self._step(w, dt, record=False)
+            finally:
+                self.state = saved
+        return self._step(w, dt, record=True)
+
+    def _step(self, w: WheelInputs, dt: float, *, record: bool) -> TransientResult:
         st, R = self.state, self.tire.unloaded_radius
         c, s_ = math.cos(w.yaw), math.sin(w.yaw)
         v_long = w.vx * c + w.vy * s_  # W-frame velocities
@@ -171,7 +186,8 @@ class TransientTire:
         if st.cell is None:
             st.cell, st.cell_sinkage = key, 0.0
         if key != st.cell:
-            self.terrain.record_pass(st.cell, st.cell_sinkage)
+            if record:
+                self.terrain.record_pass(st.cell, st.cell_sinkage)
             st.cell, st.cell_sinkage = key, 0.0
         if state.Fz > 0.0:
             st.cell_sinkage = max(st.cell_sinkage, state.sinkage)

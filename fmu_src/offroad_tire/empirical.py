@@ -1,0 +1,128 @@
+"""What the empirical tire models (STIREMOD, sand magic formula) share: kinematics, vertical load, outputs.
+
+The empirical models give horizontal forces from slip and load; they have no soil contact geometry. This
+base turns wheel-centre kinematics into slip in the frame of travel (reversing is forward travel of the wheel
+turned by 180 deg about z, as in ``transient.TransientTire``), supplies the vertical load (a linear tire
+spring over the terrain surface in kinematic mode, the prescribed load in load mode), fades the horizontal
+forces out below ``low_speed`` and fills the common ``TransientResult``. Outputs a model cannot compute take
+the values documented in docs/models.md ("What each model cannot compute").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .contact import ContactState
+from .parameters import Soil, Tire
+from .transient import TerrainMemory, TransientResult, WheelInputs
+
+
+def default_vertical_stiffness(tire: Tire) -> float:
+    """Estimate of the tire's vertical stiffness (N/m): rated load over the nominal deflection f R_u.
+
+    Reading seed 000 Table 2 f (``deflection_ratio``) as the deflection at the rated load gives 330 kN/m for
+    the ContiTrac, 298 kN/m for the Wrangler HT and 854 kN/m for the 315/80R22.5, the usual magnitudes.
+    """
+    deflection = max(tire.deflection_ratio, 0.02) * tire.unloaded_radius
+    return tire.rated_load / deflection
+
+
+@dataclass
+class Kinematics:
+    """One step's wheel motion in the frame of travel (SI)."""
+
+    direction: int  # +1 forward, -1 reversing
+    v_x: float  # forward speed in the travel frame (>= 0 unless creeping backwards at rest)
+    v_y: float  # lateral velocity in the travel frame
+    roll: float  # omega * R in the travel frame
+    slip: float  # Wong slip target, -1 (locked) .. 1 (spinning in place)
+    tan_alpha: float  # tan of the slip angle target (v_y / |v_x|)
+    distance: float  # ground rolled over in the step (m)
+    fade: float  # low-speed fade of the horizontal forces, 0 at rest .. 1
+    Fz: float  # vertical load (N)
+    deflection: float  # tire deflection (m)
+    slip_angle_out: float  # atan2(v_lat, max(|v_long|, v_min)), the FMU's slip_angle output
+
+
+class EmpiricalTire:
+    """Base of the empirical models: subclasses supply ``_forces`` and their own state."""
+
+    name = "empirical"
+
+    def __init__(self, tire: Tire, soil: Soil | None = None, *, mode: str = "kinematic", low_speed: float = 0.05,
+                 vertical_stiffness: float | None = None):
+        if mode not in ("kinematic", "load"):
+            raise ValueError(f"mode = {mode!r}; allowed: 'kinematic', 'load'")
+        if not (isinstance(low_speed, (int, float)) and 1e-4 <= low_speed <= 1.0):
+            raise ValueError(f"low_speed = {low_speed!r} m/s is outside the allowed range [0.0001, 1] m/s")
+        k = default_vertical_stiffness(tire) if vertical_stiffness in (None, 0.0) else vertical_stiffness
+        if not (isinstance(k, (int, float)) and math.isfinite(k) and 1e3 <= k <= 1e9):
+            raise ValueError(f"vertical_stiffness = {k!r} N/m is outside the allowed range [1000, 1e+09] N/m")
+        self.tire = tire
+        self.soil = soil
+        self.mode = mode
+        self.low_speed = float(low_speed)
+        self.vertical_stiffness = float(k)
+        self.terrain = TerrainMemory()  # the common interface: empty, ruts pass through (terrain.rut_depth)
+
+    def set_soil(self, soil: Soil) -> None:
+        """Kept for the common interface; the empirical fits carry their surface in their own parameters."""
+        self.soil = soil
+
+    # --- kinematics ---------------------------------------------------------------------------
+    def _kinematics(self, w: WheelInputs, dt: float, radius: float) -> Kinematics:
+        c, s_ = math.cos(w.yaw), math.sin(w.yaw)
+        v_long = w.vx * c + w.vy * s_
+        v_lat = -w.vx * s_ + w.vy * c
+        roll = w.omega * radius
+        direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
+        v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
+        v_min = self.low_speed
+        reference = max(abs(roll_x), v_x, v_min)
+        slip = max(-1.0, min(1.0, (roll_x - v_x) / reference))
+        tan_alpha = max(-1e3, min(1e3, v_y / max(v_x, v_min)))
+        R = self.tire.unloaded_radius
+        if self.mode == "load":
+            if not (math.isfinite(w.load) and 0.0 <= w.load <= 1e6):
+                raise ValueError(f"load = {w.load!r} N is outside the allowed range [0, 1e+06] N")
+            Fz = w.load
+            deflection = min(Fz / self.vertical_stiffness, 0.5 * R)
+        else:
+            deflection = max(0.0, min(R - (w.z - w.terrain_z), 0.5 * R))
+            Fz = self.vertical_stiffness * deflection
+        fade = min(1.0, max(v_x, abs(roll_x), abs(v_y)) / v_min)
+        return Kinematics(direction, v_x, v_y, roll_x, slip, tan_alpha, max(v_x, abs(roll_x)) * dt, fade, Fz,
+                          deflection, math.atan2(v_lat, max(abs(v_long), v_min)))
+
+    # --- output -------------------------------------------------------------------------------
+    def _result(self, w: WheelInputs, k: Kinematics, slip_ratio: float, *, gross: float, resistance: float,
+                lateral: float, lateral_resistance: float, Mz: float, contact_length: float,
+                out_of_range: bool = False) -> TransientResult:
+        """Travel-frame forces to the W-frame result. Fx = gross - resistance; lateral resistance is part of Fy.
+
+        The forces act at the contact centre, the loaded radius below the wheel centre: My = -r Fx_gross (the
+        resistance is taken to pass through the axle, as compaction does in the terramechanics model) and
+        Mx = r Fy. As in ``TransientTire``, gross_traction, compaction_resistance and lateral_shear_force stay in
+        the frame of travel; bulldozing_force (here the lateral resistance) is turned with Fy.
+        """
+        d, f = k.direction, k.fade
+        r = self.tire.unloaded_radius - k.deflection
+        Fx = (gross - resistance) * f
+        Fy = (lateral + lateral_resistance) * f
+        state = ContactState(
+            Fx=d * Fx, Fy=d * Fy, Fz=k.Fz, Mx=d * r * Fy, My=-d * r * gross * f, Mz=Mz * f,
+            sinkage=0.0, entry_angle=0.0, exit_angle=0.0, max_stress_angle=0.0, max_normal_stress=0.0,
+            contact_length=contact_length if k.Fz > 0.0 else 0.0, deflection=k.deflection, rolling_radius=r,
+            flexible=bool(k.deflection > 0.0), gross_traction=gross * f, compaction_resistance=resistance * f,
+            lateral_shear_force=lateral * f, bulldozing_force=d * lateral_resistance * f,
+            bulldozing_Mx=0.0, bulldozing_Mz=0.0, driving_torque=d * r * gross * f,
+            slip_ratio=slip_ratio, slip_angle=math.atan(k.tan_alpha), exponent=0.0, rut_surface=0.0)
+        passes = w.prior_passes + (1 if k.Fz > 0.0 else 0)
+        return TransientResult(state, slip_ratio, k.slip_angle_out, passes, w.prior_rut_depth, d,
+                               out_of_range=out_of_range)
+
+    @staticmethod
+    def geometric_contact_length(radius: float, deflection: float) -> float:
+        """Chord of the unloaded circle at the deflected flat, 2 sqrt(delta (2R - delta))."""
+        return 2.0 * math.sqrt(max(deflection * (2.0 * radius - deflection), 0.0))

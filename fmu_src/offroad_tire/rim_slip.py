@@ -1,0 +1,183 @@
+"""Tire-rim slip (seed 003, Collings et al. 2024; reference section 12): a bead that transmits a limited torque,
+for every tire model.
+
+Bead (decision D14, reference 12.4 candidate made concrete): Coulomb friction at the bead seat, as seed 003's
+contact ("the peak tangential force transmitted through the contact was mu F_z"). The inflation pressure
+presses the beads onto the rim over the sidewall's pressure area, so the torque the bead can transmit is
+
+    T_cap = mu_rim (A_seat p_inf + c_z F_z) r_b,
+
+r_b the bead (rim) radius R_u - H, A_seat = k_seat 2 pi (r_b H + H^2/4) the annulus from the bead to mid
+section height on both sides, c_z an optional vertical-load seating share (default 0: the calibration needs
+none). Seed 003's trends follow: less rim slip with higher mu_rim and p_inf (capacity up); more with higher
+drawbar and vertical load (the torque demand grows with both, the capacity does not); none with speed (no
+speed term); more on soil, whose motion resistance adds to the demand.
+
+Calibration (``SEED003_OBSERVATIONS``, tested): seed 003's rig demand before slip is
+T = (d + rho) F_z r_l, drawbar d read as a fraction of F_z (D14), rho the motion resistance coefficient
+(0.30 on the upland sandy loam: the terramechanics model gives 0.25-0.35 for the 315/80R22.5 at 13-41 kN and
+379 kPa; 0.01 on the hard surface), r_l = R_u - F_z/k_z. All 15 reported slip / no-slip cases hold for
+A_seat in 0.568-0.615 m^2, i.e. k_seat in 1.03-1.11; k_seat = 1.07 (A_seat = 0.59 m^2) also puts the soil
+threshold at 13 kN, 30 %, mu 0.05 on 482 kPa, where seed 003 reports a partial 29 %.
+
+In a step the rim spin omega_rim is the input. When the tire model's torque demand -My at omega_rim exceeds
+T_cap, the carcass spins at the omega_tire for which |My| = T_cap: found by bracketing and Brent's method on
+trial steps of the model (``step(..., commit=False)``: the transient state and terrain are untouched), then
+committed. This is quasi-static in the bead (no carcass inertia): the carcass settles within the step, which
+holds for communication steps longer than the carcass-on-bead spin-up time (milliseconds). A model whose force
+lags its slip (STIREMOD's LONGLAG) may not reach the limit within one step; the carcass then sits at its bound
+(at rest when driven, twice free rolling when braked) until the lag catches up. The rim-slip rate
+is seed 003 eq. 1 (torque driving the tire) or eq. 2 (braking), as a fraction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from scipy.optimize import brentq
+
+from .parameters import Tire
+from .transient import TransientResult, WheelInputs
+
+SEAT_FACTOR = 1.07  # k_seat, calibrated on seed 003 (module docstring)
+RHO_SOIL, RHO_HARD = 0.30, 0.01  # motion resistance coefficients of the calibration rig
+
+# seed 003 (ref. 12.3): surface, drawbar fraction of F_z, mu_rim, p_inf (Pa), F_z (N), rim slip reported
+SEED003_OBSERVATIONS = [
+    ("soil", 0.2, 0.2, 379e3, 41e3, False), ("soil", 0.4, 0.2, 379e3, 41e3, True),
+    ("soil", 0.6, 0.2, 379e3, 41e3, True), ("soil", 0.9, 0.3, 379e3, 41e3, True),
+    ("soil", 0.9, 0.4, 379e3, 41e3, False), ("soil", 0.6, 0.2, 482e3, 41e3, True),
+    ("soil", 0.6, 0.2, 758e3, 41e3, False), ("soil", 0.6, 0.2, 276e3, 27e3, True),
+    ("soil", 0.6, 0.2, 379e3, 27e3, False), ("soil", 0.6, 0.2, 276e3, 13e3, False),
+    ("hard", 0.4, 0.2, 379e3, 41e3, False), ("soil", 0.3, 0.05, 379e3, 13e3, True),
+    ("hard", 0.3, 0.05, 276e3, 13e3, False), ("soil", 0.3, 0.05, 758e3, 27e3, True),
+    ("hard", 0.3, 0.05, 482e3, 27e3, True),
+]
+
+
+@dataclass(frozen=True)
+class Bead:
+    """Tire-rim contact. ``friction`` 0 is the ideal bead (rim slip off)."""
+
+    friction: float = 0.0  # mu_rim (seed 003 studied 0.1-0.9)
+    seat_area: float = 0.0  # A_seat (m^2); 0: k_seat times the geometric annulus of the tire
+    bead_radius: float = 0.0  # r_b (m); 0: R_u - H
+    load_share: float = 0.0  # c_z
+
+    def __post_init__(self):
+        for name, value, low, high, unit in (("rim.friction", self.friction, 0.0, 2.0, "1"),
+                                             ("rim.seat_area", self.seat_area, 0.0, 10.0, "m^2"),
+                                             ("rim.bead_radius", self.bead_radius, 0.0, 3.0, "m"),
+                                             ("rim.load_share", self.load_share, 0.0, 1.0, "1")):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise ValueError(f"{name} = {value!r} {unit} is outside the allowed range [{low:g}, {high:g}] {unit}")
+
+    @property
+    def ideal(self) -> bool:
+        return self.friction == 0.0
+
+    def for_tire(self, tire: Tire) -> Bead:
+        """This bead with the geometric defaults of ``tire`` filled in."""
+        r_b = self.bead_radius or tire.unloaded_radius - tire.section_height
+        H = tire.unloaded_radius - r_b
+        area = self.seat_area or SEAT_FACTOR * 2.0 * math.pi * (r_b * H + 0.25 * H * H)
+        return replace(self, seat_area=area, bead_radius=r_b)
+
+    def capacity(self, pressure: float, load: float) -> float:
+        """T_cap (N m) at inflation ``pressure`` (Pa) and vertical ``load`` (N); inf for the ideal bead."""
+        if self.ideal:
+            return math.inf
+        return self.friction * (self.seat_area * pressure + self.load_share * max(load, 0.0)) * self.bead_radius
+
+
+def rim_slip_rate(omega_rim: float, omega_tire: float) -> float:
+    """Seed 003 eqs. 1-2 as a fraction: the faster of rim and tire is the reference (0 .. 1)."""
+    if abs(omega_rim) >= abs(omega_tire):  # eq. 1, the rim drives the tire
+        return 0.0 if omega_rim == 0.0 else 1.0 - omega_tire / omega_rim
+    return 1.0 - omega_rim / omega_tire  # eq. 2, the tire overruns a braked rim
+
+
+def rig_slips(bead: Bead, surface: str, drawbar: float, load: float, pressure: float,
+              loaded_radius: float) -> bool:
+    """Seed 003's rig before slip: does the demand (d + rho) F_z r_l exceed the bead capacity?"""
+    rho = RHO_SOIL if surface == "soil" else RHO_HARD
+    return (drawbar + rho) * load * loaded_radius > bead.capacity(pressure, load)
+
+
+class RimSlipTire:
+    """Any tire model behind a bead of limited torque; the same interface as the model it wraps."""
+
+    def __init__(self, model, bead: Bead):
+        self.model = model
+        self.bead = bead.for_tire(model.tire)
+        self.name = model.name
+
+    # --- the common interface, forwarded ---------------------------------------------------------
+    @property
+    def tire(self):
+        return self.model.tire
+
+    @property
+    def state(self):
+        return self.model.state
+
+    @state.setter
+    def state(self, value):
+        self.model.state = value
+
+    def set_soil(self, soil) -> None:
+        self.model.set_soil(soil)
+
+    def __getattr__(self, name):  # model-specific extras (set_surface, out_of_range_seen, ...)
+        return getattr(self.__dict__["model"], name)
+
+    def to_data(self) -> dict:
+        return self.model.to_data()  # the bead is quasi-static: no state of its own
+
+    def from_data(self, data: dict) -> None:
+        self.model.from_data(data)
+
+    # --- stepping ---------------------------------------------------------------------------------
+    def step(self, w: WheelInputs, dt: float, *, commit: bool = True) -> TransientResult:
+        trial = self.model.step(w, dt, commit=False)
+        limit = self.bead.capacity(w.inflation_pressure, trial.state.Fz)
+        demand = -trial.state.My  # torque the rim must pass to the carcass (no carcass inertia)
+        if abs(demand) <= limit:
+            result = self.model.step(w, dt, commit=commit) if commit else trial
+            return replace(result, bead_torque_limit=limit, carcass_omega=w.omega)
+        target = math.copysign(limit, demand)
+
+        def excess(omega: float) -> float:
+            return -self.model.step(replace(w, omega=omega), dt, commit=False).state.My - target
+
+        # the demand grows with the carcass spin. Driving through the bead, the carcass falls back towards rest;
+        # braking, it overruns the rim, at most to twice the free-rolling spin.
+        speed = math.hypot(w.vx, w.vy)
+        sense = math.copysign(1.0, w.omega if w.omega != 0.0 else (w.vx or 1.0))
+        overrun = max(2.0 * speed / self.tire.unloaded_radius, 1.0)
+        lower = demand > 0.0  # a lower spin lowers the demand
+        if lower == (sense > 0.0):
+            bound = 0.0
+        else:
+            bound = w.omega + (-overrun if lower else overrun)
+        # walk towards the bound; a spin the model cannot evaluate (e.g. a load it cannot carry) ends the walk
+        near, omega_tire = w.omega, None
+        for fraction in (0.125, 0.25, 0.5, 0.75, 1.0):
+            far = w.omega + fraction * (bound - w.omega)
+            try:
+                crossed = (excess(far) > 0.0) != lower
+            except ValueError:
+                break
+            if crossed:
+                a, b = sorted((near, far))
+                omega_tire = brentq(excess, a, b, xtol=1e-12 * max(abs(a), abs(b), 1.0), rtol=1e-12)
+                break
+            near = far
+        if omega_tire is None:
+            # a lagged model whose force cannot follow within this step: the carcass sits at the last spin
+            # reached and the ground torque exceeds the limit until the lag catches up (no carcass inertia)
+            omega_tire = near
+        result = self.model.step(replace(w, omega=omega_tire), dt, commit=commit)
+        return replace(result, bead_torque_limit=limit, carcass_omega=omega_tire,
+                       rim_slip_rate=rim_slip_rate(w.omega, omega_tire))

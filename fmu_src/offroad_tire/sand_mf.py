@@ -1,0 +1,176 @@
+"""Sand magic formula: the Goodyear Wrangler HT 235/75R15 on sand at 200 kPa, fitted by seed 001 (Grujicic et al.)
+to finite-element results (reference section 11).
+
+Gross longitudinal force: the modified Pacejka-96 formula of seed 001 eq. 5 with Table I; motion resistance
+R_x, gross lateral force F_y and lateral resistance R_y: seed 001's bilinear fits (ref. 11.4).
+
+Decision D13 (reference section 14), settled here:
+
+* slip is SAE/Pacejka, I_x = (omega r_e - v_x) / v_x with r_e = r_0 - delta (seed 001's effective radius);
+  braking I_x equals the Wong slip, driving I_x = s / (1 - s) of the Wong slip s;
+* Table I in the consistent units of ref. 11.3: F_x in N, F_z in kN, I_x in % (a2 is N/kN, a1 N/kN^2 ...);
+* E = a6 Fz^2 + a7 Fz + a8 (a7 kept: Table I lists it and Pacejka-96 has it) and arctan in eq. 5; with tan
+  the curve is not a Pacejka curve, with arctan it has the shape seed 001 reports for Fig. 3(a): linear near
+  I_x = 0, an extreme value near |I_x| = 40 %, then a decrease, and F_x != 0 at I_x = 0;
+* R_x takes I_x as a fraction and is the magnitude of the resistance, acting against the travel: net
+  F_x = F_gross - R_x. With I_x in % the fit would swing from +17.5 kN to -6.3 kN over the fitted slips at
+  8 kN, i.e. more than twice the load; as a fraction it is 5.5-5.7 kN and falls slightly with I_x, which is
+  the direction seed 001's own explanation (less sinkage at higher I_x) gives. The fitted R_x exceeds the
+  gross traction peak at every fitted load, so the fitted wheel cannot pull net positive on this sand (seed 001
+  used it for braking manoeuvres);
+* the lateral fits are one-sided (alpha = 0..16 deg, SAE axes: the force grows negative). Their magnitudes
+  act against the lateral slip velocity (ISO Fy = -sign(alpha) |F|); the fits' alpha = 0 intercepts are
+  regression offsets (a symmetric tire carries no side force at alpha = 0), so the magnitude is interpolated
+  linearly from 0 at alpha = 0 to the fit at the first fitted angle 2 deg, and a fitted value of the wrong sign
+  (R_y below about 5 deg) counts as 0.
+
+Outside the fitted range the inputs are clamped: |I_x| to 80 %, |alpha| to 16 deg, and F_z to 6-10 kN with the
+forces scaled by F_z / F_z,clamped (so they vanish with the load); ``out_of_range`` reports it. Combined slip
+is not in the fits: the lateral forces give way on an ellipse to the longitudinal force used beyond its value at
+I_x = 0 (up to the extreme of eq. 5 on that side); the longitudinal fit is used as fitted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .empirical import EmpiricalTire
+from .parameters import Soil, Tire
+from .transient import TransientResult, WheelInputs
+
+# seed 001 Table I (consistent units of ref. 11.3: N, kN, %)
+TABLE_I = {"C": 23.568, "a1": -4.6838, "a2": -33.331, "a3": 39367.0, "a4": 1.319e5, "a5": 0.11878,
+           "a6": -0.012162, "a7": -3.213, "a8": 74.286, "a9": -2567.3, "a10": -1.5557e5, "a11": 9.0708,
+           "Sh1": -14.409, "Sh2": 2.4581, "Sv1": -496.49, "Sv2": 149.1}
+R_X_FIT = (215.31, -148.89, 673.07)  # a + b I_x + c F_z[kN], N (seed 001 sec. 3.2)
+F_Y_FIT = (413.4, -78.462, -67.371)  # a + b alpha[deg] + c F_z[kN], N (seed 001 sec. 3.3)
+R_Y_FIT = (278.82, -41.945, -22.718)  # a + b alpha[deg] + c F_z[kN], N (seed 001 sec. 3.3)
+LOAD_RANGE = (6.0, 10.0)  # kN, seed 001: accurate only there
+SLIP_LIMIT = 80.0  # %, fitted I_x = -0.8 .. 0.8
+ALPHA_LIMIT = 16.0  # deg, fitted 0 .. 16 deg
+ALPHA_FIRST = 2.0  # deg, first fitted non-zero slip angle
+
+
+def gross_longitudinal(slip_percent: float, fz_kN: float) -> float:
+    """Gross longitudinal force F_x (N) of seed 001 eq. 5 (modified Pacejka-96, Table I), no clamping."""
+    t = TABLE_I
+    C = t["C"]
+    D = (t["a1"] * fz_kN + t["a2"]) * fz_kN + t["a9"]
+    B = (t["a3"] * fz_kN ** 2 + t["a4"] * fz_kN + t["a10"]) * math.exp(-t["a5"] * fz_kN - t["a11"]) / (C * D)
+    E = t["a6"] * fz_kN ** 2 + t["a7"] * fz_kN + t["a8"]
+    x = slip_percent + t["Sh1"] + t["Sh2"] * fz_kN
+    return D * math.sin(C * math.atan(B * (1.0 - E) * x + E * math.atan(B * x))) + t["Sv1"] + t["Sv2"] * fz_kN
+
+
+def longitudinal_extremes(fz_kN: float) -> tuple[float, float]:
+    """S_v - |D| and S_v + |D|: the smallest and largest gross force eq. 5 can give at this load (N)."""
+    t = TABLE_I
+    D = abs((t["a1"] * fz_kN + t["a2"]) * fz_kN + t["a9"])
+    Sv = t["Sv1"] + t["Sv2"] * fz_kN
+    return Sv - D, Sv + D
+
+
+def motion_resistance(slip_fraction: float, fz_kN: float) -> float:
+    """Longitudinal motion resistance magnitude R_x (N), I_x as a fraction (D13)."""
+    a, b, c = R_X_FIT
+    return max(a + b * slip_fraction + c * fz_kN, 0.0)
+
+
+def _lateral_fit(fit: tuple[float, float, float], alpha_deg: float, fz_kN: float) -> float:
+    a, b, c = fit
+    magnitude = lambda al: max(-(a + b * al + c * fz_kN), 0.0)  # SAE fits grow negative (ref. 11.4)
+    if alpha_deg < ALPHA_FIRST:
+        return magnitude(ALPHA_FIRST) * alpha_deg / ALPHA_FIRST
+    return magnitude(alpha_deg)
+
+
+def lateral_gross(alpha_deg: float, fz_kN: float) -> float:
+    """Gross lateral force magnitude |F_y| (N) at |alpha| in deg (0 .. 16)."""
+    return _lateral_fit(F_Y_FIT, alpha_deg, fz_kN)
+
+
+def lateral_resistance(alpha_deg: float, fz_kN: float) -> float:
+    """Lateral motion resistance magnitude |R_y| (N) at |alpha| in deg (0 .. 16)."""
+    return _lateral_fit(R_Y_FIT, alpha_deg, fz_kN)
+
+
+@dataclass
+class SandForces:
+    gross: float  # gross longitudinal force, travel frame (N)
+    resistance: float  # motion resistance magnitude (N), net Fx = gross - resistance
+    lateral: float  # gross lateral force, ISO y (N)
+    lateral_resistance: float  # lateral resistance, ISO y (N)
+    out_of_range: bool
+
+
+def sand_forces(Fz: float, slip_sae: float, tan_alpha: float) -> SandForces:
+    """Forces at vertical load ``Fz`` (N), SAE slip ``slip_sae`` (fraction) and ``tan_alpha`` (ISO)."""
+    if Fz <= 0.0:
+        return SandForces(0.0, 0.0, 0.0, 0.0, False)
+    fz = Fz / 1000.0
+    fz_c = min(max(fz, LOAD_RANGE[0]), LOAD_RANGE[1])
+    scale = fz / fz_c
+    ix = 100.0 * slip_sae
+    ix_c = min(max(ix, -SLIP_LIMIT), SLIP_LIMIT)
+    alpha = math.degrees(math.atan(abs(tan_alpha)))
+    alpha_c = min(alpha, ALPHA_LIMIT)
+    outside = fz_c != fz or ix_c != ix or alpha_c != alpha
+    gross = gross_longitudinal(ix_c, fz_c)
+    lateral = lateral_gross(alpha_c, fz_c)
+    # combined slip (not in the fits): the lateral force gives way on an ellipse to the longitudinal force
+    # used beyond its I_x = 0 value, up to the extreme of eq. 5 on that side; at I_x = 0 the fits hold as fitted
+    rolling = gross_longitudinal(0.0, fz_c)
+    low, high = longitudinal_extremes(fz_c)
+    room = (high - rolling) if gross >= rolling else (rolling - low)
+    used = min(abs(gross - rolling) / max(room, 1e-9), 1.0)
+    lateral *= math.sqrt(1.0 - used * used)
+    side = -1.0 if tan_alpha > 0.0 else 1.0  # opposes the lateral slip velocity
+    resistance_y = lateral_resistance(alpha_c, fz_c) * math.sqrt(1.0 - used * used)
+    return SandForces(gross * scale, motion_resistance(ix_c / 100.0, fz_c) * scale, side * lateral * scale,
+                      side * resistance_y * scale, outside)
+
+
+class SandMFTire(EmpiricalTire):
+    """The sand magic formula stepped in time: slips relax over the tire's relaxation lengths (as in
+    ``TransientTire``; seed 001 gives no dynamics); no aligning moment (seed 001 fits none)."""
+
+    name = "sand_mf"
+
+    def __init__(self, tire: Tire, soil: Soil | None = None, *, mode: str = "kinematic", low_speed: float = 0.05,
+                 vertical_stiffness: float | None = None):
+        super().__init__(tire, soil, mode=mode, low_speed=low_speed, vertical_stiffness=vertical_stiffness)
+        self.state = {"slip": 0.0, "tan_alpha": 0.0, "initialised": False}
+        self.out_of_range_seen = False  # latched: the FMU warns once
+
+    def step(self, w: WheelInputs, dt: float, *, commit: bool = True) -> TransientResult:
+        st = self.state if commit else dict(self.state)
+        R = self.tire.unloaded_radius
+        k = self._kinematics(w, dt, R)
+        roll_e = k.roll * (R - k.deflection) / R  # omega r_e, seed 001 eq. 3
+        slip_target = max(-1.0, min(1.0, (roll_e - k.v_x) / max(abs(roll_e), k.v_x, self.low_speed)))
+        if not st["initialised"]:
+            st.update(slip=slip_target, tan_alpha=k.tan_alpha, initialised=True)
+        else:
+            rate = (max(k.v_x, abs(k.roll)) + self.low_speed) * dt  # as TransientTire
+            st["slip"] += (slip_target - st["slip"]) * -math.expm1(-rate / self.tire.relaxation_length_x)
+            st["tan_alpha"] += (k.tan_alpha - st["tan_alpha"]) * -math.expm1(-rate / self.tire.relaxation_length_y)
+        s = st["slip"]
+        slip_sae = s if s <= 0.0 else s / max(1.0 - s, 1e-9)  # Wong to SAE (D13)
+        forces = sand_forces(k.Fz, slip_sae, st["tan_alpha"])
+        outside = forces.out_of_range and k.fade >= 1.0  # a wheel creeping at rest is not a fit violation
+        if commit and outside:
+            self.out_of_range_seen = True
+        contact = self.geometric_contact_length(R, k.deflection)
+        return self._result(w, k, s, gross=forces.gross, resistance=forces.resistance, lateral=forces.lateral,
+                            lateral_resistance=forces.lateral_resistance, Mz=0.0, contact_length=contact,
+                            out_of_range=outside)
+
+    def to_data(self) -> dict:
+        return {"state": [self.state["slip"], self.state["tan_alpha"], self.state["initialised"]],
+                "out_of_range_seen": self.out_of_range_seen}
+
+    def from_data(self, data: dict) -> None:
+        s = data["state"]
+        self.state = {"slip": float(s[0]), "tan_alpha": float(s[1]), "initialised": bool(s[2])}
+        self.out_of_range_seen = bool(data.get("out_of_range_seen", False))

@@ -1,0 +1,159 @@
+"""Tire-rim slip (seed 003, reference section 12, decision D14) and the common model interface it wraps."""
+
+import math
+
+import pytest
+from offroad_tire import OperatingPoint, SteadyTire, load_soil, load_tire
+from offroad_tire.empirical import default_vertical_stiffness
+from offroad_tire.models import MODELS, make_tire_model
+from offroad_tire.rim_slip import (
+    SEED003_OBSERVATIONS,
+    Bead,
+    RimSlipTire,
+    rig_slips,
+    rim_slip_rate,
+)
+from offroad_tire.stiremod import StiremodTire
+from offroad_tire.transient import WheelInputs
+from scipy.optimize import brentq
+
+TRUCK = load_tire("goodyear_rhd_315_80r22_5")
+LOAM = load_soil("upland_sandy_loam_seed003")
+WRANGLER = load_tire("goodyear_wrangler_ht_235_75r15")
+SAND = load_soil("dry_sand_seed000")
+
+
+def test_calibration_reproduces_every_reported_seed003_case():
+    # seed 003 (ref. 12.3): 15 slip / no-slip outcomes of the 315/80R22.5 on upland sandy loam and hard surface
+    r_l = lambda load: TRUCK.unloaded_radius - load / default_vertical_stiffness(TRUCK)
+    for surface, drawbar, mu, pressure, load, slipped in SEED003_OBSERVATIONS:
+        bead = Bead(friction=mu).for_tire(TRUCK)
+        assert rig_slips(bead, surface, drawbar, load, pressure, r_l(load)) is slipped, (surface, drawbar, mu,
+                                                                                          pressure, load)
+
+
+def test_bead_capacity_grows_with_friction_and_pressure_not_with_speed():
+    bead = Bead(friction=0.2).for_tire(TRUCK)
+    assert bead.seat_area == pytest.approx(0.59, rel=0.01)  # k_seat 1.07 times the geometric annulus
+    assert bead.capacity(379e3, 41e3) == pytest.approx(0.2 * bead.seat_area * 379e3 * bead.bead_radius)
+    assert Bead(friction=0.3).for_tire(TRUCK).capacity(379e3, 41e3) > bead.capacity(379e3, 41e3)
+    assert bead.capacity(482e3, 41e3) > bead.capacity(379e3, 41e3)
+    assert math.isinf(Bead().capacity(379e3, 41e3))  # friction 0: ideal bead
+
+
+def test_rim_slip_rate_is_seed003_eqs_1_and_2():
+    assert rim_slip_rate(10.0, 10.0) == 0.0
+    assert rim_slip_rate(10.0, 2.5) == pytest.approx(0.75)  # eq. 1: the rim drives a slower tire
+    assert rim_slip_rate(2.5, 10.0) == pytest.approx(0.75)  # eq. 2: the tire overruns a braked rim
+    assert rim_slip_rate(10.0, 0.0) == 1.0 and rim_slip_rate(0.0, 0.0) == 0.0
+
+
+def drawbar_rig(drawbar, *, speed_kmh=10.0, friction=0.04, dt=5e-3):
+    """Seed 003's rig: rim spun at a fixed rate, a drawbar load d Fz on the hub (off below 0.036 km/h), the hub
+    mass integrated; STIREMOD on pavement so that the tire itself has grip to spare. Runs long enough for a
+    slipping tire to stop (deceleration about 1.2 m/s^2 at d = 0.4) and returns the final rim slip."""
+    load = 4000.0
+    duration = 1.5 + 1.2 * speed_kmh / 3.6
+    model = RimSlipTire(StiremodTire(WRANGLER, surface="sti_p185_70r13_paved", mode="load"), Bead(friction=friction))
+    mass, v, x = load / 9.81, speed_kmh / 3.6, 0.0
+    omega = v / WRANGLER.unloaded_radius
+    result = None
+    for _ in range(int(duration / dt)):
+        result = model.step(WheelInputs(x=x, vx=v, omega=omega, load=load, inflation_pressure=200e3), dt)
+        pull = drawbar * load if v > 0.01 else 0.0
+        v = max(v + (result.state.Fx - pull) / mass * dt, 0.0)
+        x += v * dt
+    return result.rim_slip_rate, model.bead.capacity(200e3, load)
+
+
+def test_threshold_effect_rim_slip_jumps_from_none_to_nearly_all():
+    # seed 003: rim slip changes from about 0 % to about 100 % at a particular drawbar and friction
+    low, cap = drawbar_rig(0.2)
+    high, _ = drawbar_rig(0.4)
+    threshold = cap / (4000.0 * (WRANGLER.unloaded_radius - 4000.0 / default_vertical_stiffness(WRANGLER)))
+    assert 0.2 < threshold < 0.4
+    assert low < 0.01 and high > 0.9
+
+
+@pytest.mark.parametrize("speed_kmh", [5.0, 60.0])
+def test_threshold_does_not_depend_on_speed(speed_kmh):
+    assert drawbar_rig(0.2, speed_kmh=speed_kmh)[0] < 0.01
+    assert drawbar_rig(0.4, speed_kmh=speed_kmh)[0] > 0.9
+
+
+def driven_on_loam(*, friction=0.1, pressure=379e3, load=41e3, speed_kmh=10.0, slip=0.3, steps=20, dt=0.01):
+    model = make_tire_model("terramechanics", TRUCK, LOAM, mode="load", bead=Bead(friction=friction))
+    v = speed_kmh / 3.6
+    omega = v / (TRUCK.unloaded_radius * (1 - slip))
+    result = None
+    for i in range(steps):
+        result = model.step(WheelInputs(x=v * dt * i, vx=v, omega=omega, load=load, inflation_pressure=pressure), dt)
+    return result
+
+
+def test_slipping_bead_transmits_exactly_its_limit():
+    r = driven_on_loam()
+    assert r.rim_slip_rate > 0.05
+    assert -r.state.My == pytest.approx(r.bead_torque_limit, rel=1e-6)
+
+
+def test_rim_slip_trends_on_soil():
+    # seed 003: less with higher rim friction and inflation pressure, more with higher load, none with speed
+    base = driven_on_loam().rim_slip_rate
+    assert driven_on_loam(friction=0.15).rim_slip_rate < base
+    assert driven_on_loam(pressure=482e3).rim_slip_rate < base
+    assert driven_on_loam(load=27e3).rim_slip_rate < base
+    assert driven_on_loam(speed_kmh=40.0, steps=80, dt=0.0025).rim_slip_rate == pytest.approx(base, abs=0.02)
+    assert driven_on_loam(friction=0.0).rim_slip_rate == 0.0  # ideal bead
+
+
+def torque_to_pull(pull, hard):
+    """Steady axle torque that makes the net ground force equal ``pull`` at 41 kN, 379 kPa."""
+    if hard:
+        return pull * (TRUCK.unloaded_radius - 41e3 / default_vertical_stiffness(TRUCK))  # no rolling loss
+    soil = SteadyTire(TRUCK, LOAM)
+    s = brentq(lambda s: soil.at_load(41e3, OperatingPoint(s, 0.0, 0.0, 379e3)).Fx - pull, -0.2, 0.1, xtol=1e-7)
+    return soil.at_load(41e3, OperatingPoint(s, 0.0, 0.0, 379e3)).driving_torque
+
+
+def test_more_likely_on_soil_than_on_a_hard_surface():
+    # seed 003: rim slip occurs at lower drawbar on soil: the soil's motion resistance adds to the bead torque
+    for pull in (0.0, 2e3, 4e3):
+        assert torque_to_pull(pull, hard=False) > torque_to_pull(pull, hard=True) + 1e3
+
+
+def test_bead_parameters_out_of_range_name_the_variable():
+    with pytest.raises(ValueError, match=r"rim.friction = -0.1 1 is outside the allowed range \[0, 2\]"):
+        Bead(friction=-0.1)
+    with pytest.raises(ValueError, match=r"rim.seat_area = 20"):
+        Bead(friction=0.2, seat_area=20.0)
+
+
+# --- the common interface of every model (models.make_tire_model) -----------------------------------
+
+
+@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("bead", [Bead(), Bead(friction=0.05)], ids=["ideal", "rim-slip"])
+def test_every_model_has_the_common_interface(name, bead):
+    model = make_tire_model(name, WRANGLER, SAND, mode="load", bead=bead)
+    w = WheelInputs(vx=4.0, vy=0.3, omega=4.0 / 0.33, load=8000.0, inflation_pressure=200e3)
+    for i in range(20):
+        w.x = 0.02 * i  # crosses terrain cells
+        model.step(w, 5e-3)
+    model.set_soil(SAND)
+    saved = model.to_data()
+    trial = model.step(w, 5e-3, commit=False)
+    assert model.to_data() == saved  # a trial step changes neither state nor terrain
+    first = model.step(w, 5e-3)
+    assert first.state == trial.state
+    again = make_tire_model(name, WRANGLER, SAND, mode="load", bead=bead)
+    again.from_data(saved)
+    assert again.step(w, 5e-3).state == first.state
+    assert model.name == name and model.state is not None
+    assert first.state.Fz == pytest.approx(8000.0)
+    assert first.state.Fy < 0.0  # v_y > 0: every model pushes back against the side slip
+
+
+def test_unknown_model_name_is_an_error():
+    with pytest.raises(ValueError, match="model = 'magic'; allowed: 'terramechanics', 'stiremod', 'sand_mf'"):
+        make_tire_model("magic", WRANGLER, SAND)

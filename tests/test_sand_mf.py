@@ -1,0 +1,163 @@
+"""Sand magic formula (seed 001, reference section 11; decision D13): fit values, curve shapes, range handling."""
+
+import math
+
+import numpy as np
+import pytest
+from offroad_tire import load_tire
+from offroad_tire.empirical import default_vertical_stiffness
+from offroad_tire.sand_mf import (
+    SandMFTire,
+    gross_longitudinal,
+    lateral_gross,
+    lateral_resistance,
+    motion_resistance,
+    sand_forces,
+)
+from offroad_tire.transient import WheelInputs
+
+TIRE = load_tire("goodyear_wrangler_ht_235_75r15")
+LOADS = (6.0, 8.0, 10.0)  # kN, seed 001's FE loads
+SLIPS = (-80, -60, -40, -20, 0, 20, 40, 60, 80)  # %, seed 001's FE slips
+ANGLES = (2, 4, 6, 8, 10, 12, 14, 16)  # deg
+
+
+def eq5_as_printed_with_d13(ix, fz):
+    """Seed 001 eq. 5 with its listed modifications, Table I typed in again here (arctan, a7 kept: D13)."""
+    C = 23.568
+    D = (-4.6838 * fz - 33.331) * fz - 2567.3
+    B = (39367 * fz ** 2 + 1.319e5 * fz - 1.5557e5) * math.exp(-0.11878 * fz - 9.0708) / (C * D)
+    E = -0.012162 * fz ** 2 - 3.213 * fz + 74.286
+    Sh, Sv = -14.409 + 2.4581 * fz, -496.49 + 149.1 * fz
+    return D * math.sin(C * math.atan(B * (1 - E) * (ix + Sh) + E * math.atan(B * (ix + Sh)))) + Sv
+
+
+def settle(model, *, slip_sae, alpha_deg=0.0, load_kN=8.0, speed=15 / 3.6, steps=800, dt=2e-3):
+    """Roll at seed 001's speed with omega r_e = v (1 + I_x) (D13 slip definition), return the last result."""
+    r_e = TIRE.unloaded_radius - load_kN * 1e3 / model.vertical_stiffness
+    omega = speed * (1.0 + slip_sae) / r_e
+    v_y = speed * math.tan(math.radians(alpha_deg))
+    out = None
+    for i in range(steps):
+        out = model.step(WheelInputs(x=speed * dt * i, vx=speed, vy=v_y, omega=omega, load=load_kN * 1e3), dt)
+    return out
+
+
+def test_gross_traction_reproduces_table_I_at_the_fitted_points():
+    for fz in LOADS:
+        for ix in SLIPS:
+            assert gross_longitudinal(ix, fz) == pytest.approx(eq5_as_printed_with_d13(ix, fz), rel=1e-12)
+
+
+@pytest.mark.parametrize("ix", [-60, -20, 0, 20, 60])
+def test_the_stepped_model_gives_the_fit_at_the_fitted_points(ix):
+    # the whole path: kinematics, r_e, Wong-to-SAE slip, clamping (inactive here) and the net force
+    model = SandMFTire(TIRE, mode="load")
+    r = settle(model, slip_sae=ix / 100.0)
+    expected_net = eq5_as_printed_with_d13(ix, 8.0) - (215.31 - 148.89 * ix / 100.0 + 673.07 * 8.0)
+    assert r.state.Fx == pytest.approx(expected_net, rel=1e-4)
+    assert r.state.gross_traction == pytest.approx(eq5_as_printed_with_d13(ix, 8.0), rel=1e-4)
+    assert r.state.My == pytest.approx(-(TIRE.unloaded_radius - 8e3 / model.vertical_stiffness)
+                                       * r.state.gross_traction, rel=1e-9)
+    assert not r.out_of_range
+
+
+def test_gross_traction_curve_shape_of_fig_3a():
+    # seed 001 on Fig. 3(a): linear around I_x = 0, an extreme value, then a monotonic or oscillatory
+    # decrease; non-zero at I_x = 0 (it must overcome R_x); the load effect depends on the slip
+    ix = np.linspace(-80, 80, 161)
+    for fz in LOADS:
+        fx = np.array([gross_longitudinal(i, fz) for i in ix])
+        assert fx[80] > 0.0  # F_x(0) != 0 and pushes forward
+        i_max, i_min = int(np.argmax(fx)), int(np.argmin(fx))
+        assert 15 <= ix[i_max] <= 55 and -55 <= ix[i_min] <= -25  # extremes inside the fitted range
+        assert fx[-1] < fx[i_max] and fx[0] > fx[i_min]  # decrease beyond the extremes
+        near = fx[75:86]  # -5 .. 5 %
+        slope = np.polyfit(ix[75:86], near, 1)
+        assert np.abs(np.polyval(slope, ix[75:86]) - near).max() < 0.03 * np.ptp(near)  # linear near zero
+    assert abs(gross_longitudinal(-80, 10)) < abs(gross_longitudinal(-80, 6))  # locked: less with load
+    assert gross_longitudinal(20, 10) > gross_longitudinal(20, 6)  # driving: more with load
+
+
+def test_motion_resistance_fit_and_d13_reading():
+    # R_x = 215.31 - 148.89 I_x + 673.07 F_z(kN), I_x as a fraction; grows with load at every slip (seed 001)
+    for ix in (-0.8, 0.0, 0.8):
+        assert motion_resistance(ix, 8.0) == pytest.approx(215.31 - 148.89 * ix + 673.07 * 8.0, rel=1e-12)
+        assert motion_resistance(ix, 6.0) < motion_resistance(ix, 8.0) < motion_resistance(ix, 10.0)
+    assert 5400 < motion_resistance(0.8, 8.0) < motion_resistance(-0.8, 8.0) < 5800
+
+
+def test_lateral_fits_at_the_fitted_angles_and_fig_4_trends():
+    for fz in LOADS:
+        fy = [lateral_gross(a, fz) for a in ANGLES]
+        for a, value in zip(ANGLES, fy):
+            assert value == pytest.approx(-(413.4 - 78.462 * a - 67.371 * fz), rel=1e-12)
+        assert np.all(np.diff(fy) > 0.0)  # F_y grows with the slip angle (Fig. 4a)
+    for a in ANGLES:
+        assert lateral_gross(a, 6.0) < lateral_gross(a, 8.0) < lateral_gross(a, 10.0)  # and with the load
+        ry = [lateral_resistance(a, fz) for fz in LOADS]
+        assert ry[0] <= ry[1] <= ry[2]  # R_y grows with the load (Fig. 4b)
+    assert lateral_resistance(16, 8.0) == pytest.approx(-(278.82 - 41.945 * 16 - 22.718 * 8.0), rel=1e-12)
+    assert lateral_gross(0.0, 8.0) == 0.0 and lateral_resistance(0.0, 8.0) == 0.0
+
+
+def test_lateral_force_opposes_the_lateral_slip_and_is_continuous_through_zero():
+    for t in (-0.2, -1e-4, 1e-4, 0.2):
+        f = sand_forces(8000.0, 0.0, t)
+        assert f.lateral * t < 0.0 and f.lateral_resistance * t <= 0.0
+    # continuity at alpha = 0: the force vanishes in proportion to the angle (no intercept step)
+    wide, narrow = sand_forces(8000.0, 0.0, 1e-6).lateral, sand_forces(8000.0, 0.0, 1e-8).lateral
+    assert wide / narrow == pytest.approx(100.0, rel=1e-6) and abs(wide) < 0.01
+    assert sand_forces(8000.0, 0.0, -1e-6).lateral == pytest.approx(-wide, rel=1e-12)
+
+
+def test_outside_the_fitted_range_clamps_scales_and_flags():
+    inside = sand_forces(8000.0, 0.3, math.tan(math.radians(8)))
+    assert not inside.out_of_range
+    light = sand_forces(3000.0, 0.3, 0.0)
+    assert light.out_of_range
+    assert light.gross == pytest.approx(gross_longitudinal(30.0, 6.0) * 0.5, rel=1e-12)  # scaled with the load
+    steep = sand_forces(8000.0, 0.0, math.tan(math.radians(30)))
+    assert steep.out_of_range and steep.lateral == pytest.approx(-lateral_gross(16.0, 8.0), rel=1e-12)
+    locked = sand_forces(8000.0, -1.0, 0.0)
+    assert locked.out_of_range and locked.gross == pytest.approx(gross_longitudinal(-80.0, 8.0), rel=1e-12)
+    assert sand_forces(0.0, 0.3, 0.2).gross == 0.0
+
+
+def test_stepped_model_latches_the_range_flag_once_out_of_range():
+    model = SandMFTire(TIRE, mode="load")
+    settle(model, slip_sae=0.2, steps=50)
+    assert not model.out_of_range_seen
+    r = settle(model, slip_sae=-1.0, steps=50)  # a locked wheel: slip beyond the fitted -80 %
+    assert r.out_of_range and model.out_of_range_seen
+    settle(model, slip_sae=0.2, steps=50)
+    assert model.out_of_range_seen  # latched for the FMU's once-only warning
+
+
+def test_combined_slip_reduces_the_lateral_force_on_an_ellipse():
+    for a in (4.0, 10.0, 16.0):
+        tan_a = math.tan(math.radians(a))
+        pure_y = sand_forces(8000.0, 0.0, tan_a).lateral
+        assert pure_y == pytest.approx(-lateral_gross(a, 8.0), rel=1e-12)  # I_x = 0 is seed 001's fit condition
+        previous = abs(pure_y)
+        for ix in (0.1, 0.2, 0.3):
+            f = sand_forces(8000.0, ix, tan_a)
+            assert f.gross == sand_forces(8000.0, ix, 0.0).gross  # longitudinal fit used as fitted
+            assert abs(f.lateral) < previous  # gives way as the longitudinal force grows
+            previous = abs(f.lateral)
+
+
+def test_vertical_spring_in_kinematic_mode():
+    model = SandMFTire(TIRE)
+    k = default_vertical_stiffness(TIRE)
+    r = model.step(WheelInputs(z=TIRE.unloaded_radius - 0.02, vx=2.0, omega=2.0 / TIRE.unloaded_radius), 1e-3)
+    assert r.state.Fz == pytest.approx(k * 0.02, rel=1e-12)
+    assert r.state.sinkage == 0.0  # documented: the fit gives no sinkage
+    assert 2.5e5 < k < 3.5e5
+
+
+def test_bad_inputs_name_the_variable():
+    with pytest.raises(ValueError, match=r"vertical_stiffness = 5\.0 N/m is outside the allowed range"):
+        SandMFTire(TIRE, vertical_stiffness=5.0)
+    with pytest.raises(ValueError, match="mode = 'rigid'"):
+        SandMFTire(TIRE, mode="rigid")
