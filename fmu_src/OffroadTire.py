@@ -51,7 +51,9 @@ if "_DEF_TIRE" not in globals():
     _NAMESPACE_ANCHOR = [globals()] * 100_000
     from offroad_tire_fmu import load_soil, load_tire
     from offroad_tire_fmu.parameters import SOIL_SPECS, TIRE_SPECS
-    from offroad_tire_fmu.transient import TransientTire, WheelInputs
+    from offroad_tire_fmu.models import make_tire_model  # every module imported here: a later lazy import
+    from offroad_tire_fmu.rim_slip import Bead  # could find the first instance's folder deleted
+    from offroad_tire_fmu.transient import WheelInputs
 
     DEFAULT_SOIL = "dry_sand_seed000"
     DEFAULT_TIRE = "contitrac_suv_p265_70r17"
@@ -74,7 +76,8 @@ VARIABLES = [
     ("wheel.vy", "Real", "input", "continuous", "m/s", None, None, 0.0, "wheel-centre velocity y, ground frame"),
     ("wheel.vz", "Real", "input", "continuous", "m/s", None, None, 0.0, "wheel-centre velocity z (not used)"),
     ("wheel.yaw", "Real", "input", "continuous", "rad", None, None, 0.0, "wheel heading about ground z"),
-    ("wheel.camber", "Real", "input", "continuous", "rad", -1.0, 1.0, 0.0, "camber angle (accepted, not modelled)"),
+    ("wheel.camber", "Real", "input", "continuous", "rad", -1.0, 1.0, 0.0,
+     "inclination angle about wheel x (ISO, top to -y positive): used by 'stiremod', not by the others"),
     ("wheel.omega", "Real", "input", "continuous", "rad/s", None, None, 0.0,
      "rim spin rate about wheel y, positive rolling forward"),
     ("wheel.Fz", "Real", "input", "continuous", "N", 0.0, 1e6, 0.0, "prescribed vertical load (load mode only)"),
@@ -92,6 +95,8 @@ VARIABLES = [
 ] + [
     ("soil.reece", "Boolean", "input", "discrete", None, None, None, _DEF_SOIL.pressure_sinkage == "reece",
      "true: Reece pressure-sinkage (soil.k_c_reece, soil.k_phi_reece); false: Bekker (soil.k_c, soil.k_phi)"),
+    ("stiremod.surface", "String", "input", "discrete", None, None, None, "",
+     "STIREMOD set the tire rolls onto (empty: stiremod_file); forces blend over one patch length"),
     # parameters
     ("contact_mode", "String", "parameter", "fixed", None, None, None, "kinematic",
      "'kinematic': sinkage from wheel.z, Fz out; 'load': sinkage balances wheel.Fz"),
@@ -114,6 +119,20 @@ VARIABLES = [
     ("terrain.cell_size", "Real", "parameter", "fixed", "m", 0.005, 1.0, 0.05, "terrain memory cell size"),
     ("terrain.max_cells", "Integer", "parameter", "fixed", None, 1, 10000000, 200000,
      "terrain memory capacity in cells (oldest forgotten first)"),
+    ("model", "String", "parameter", "fixed", None, None, None, "terramechanics",
+     "tire model: 'terramechanics', 'stiremod' or 'sand_mf' (docs/models.md)"),
+    ("stiremod_file", "String", "parameter", "fixed", None, None, None, "sti_p185_70r13_paved",
+     "STIREMOD parameter set at the start (model 'stiremod'): catalogue name or path"),
+    ("tire.vertical_stiffness", "Real", "parameter", "fixed", "N/m", 0.0, 1e9, 0.0,
+     "tire spring of models 'stiremod' and 'sand_mf' (0: rated load / nominal deflection of tire_file)"),
+    ("rim.friction", "Real", "parameter", "fixed", "1", 0.0, 2.0, 0.0,
+     "tire-rim friction coefficient; 0: ideal bead, rim slip off (seed 003, docs/models.md)"),
+    ("rim.seat_area", "Real", "parameter", "fixed", "m^2", 0.0, 10.0, 0.0,
+     "bead seat pressure area (0: 1.07 x the geometric annulus, calibrated on seed 003)"),
+    ("rim.bead_radius", "Real", "parameter", "fixed", "m", 0.0, 3.0, 0.0,
+     "bead radius (0: unloaded radius minus section height)"),
+    ("rim.load_share", "Real", "parameter", "fixed", "1", 0.0, 1.0, 0.0,
+     "share of the vertical load that seats the bead (0: none, the seed 003 calibration)"),
     # outputs
     ("Fx", "Real", "output", "continuous", "N", None, None, None, "longitudinal force on the wheel, W frame"),
     ("Fy", "Real", "output", "continuous", "N", None, None, None, "lateral force on the wheel, W frame"),
@@ -141,6 +160,18 @@ VARIABLES = [
      "lateral bulldozing force (contained in Fy)"),
     ("lateral_shear_force", "Real", "output", "continuous", "N", None, None, None, "lateral shear force (in Fy)"),
     ("gross_traction", "Real", "output", "continuous", "N", None, None, None, "gross traction (in Fx)"),
+    ("lateral_deflection", "Real", "output", "continuous", "m", None, None, None,
+     "contact patch offset from the wheel plane, C_l Fy (seed 004; 0 for the empirical models)"),
+    ("section_flat_width", "Real", "output", "continuous", "m", None, None, None,
+     "width of the deflected carcass flat, Rotta section (seed 004); 0 when rigid"),
+    ("rim_slip_rate", "Real", "output", "continuous", "1", None, None, None,
+     "tire-rim slip rate, seed 003 eqs. 1-2 as a fraction (0: the bead sticks)"),
+    ("carcass_omega", "Real", "output", "continuous", "rad/s", None, None, None,
+     "tire (carcass) spin rate; equals wheel.omega unless the bead slips"),
+    ("bead_torque_limit", "Real", "output", "continuous", "N.m", None, None, None,
+     "torque the bead can transmit; 0 for the ideal bead (no limit)"),
+    ("fit_out_of_range", "Boolean", "output", "discrete", None, None, None, None,
+     "model 'sand_mf': this step was clamped to the fitted range (warned once)"),
     ("last_message", "String", "output", "discrete", None, None, None, None,
      "last warning or error message, empty if none (readable when debug logging is off)"),
 ]
@@ -184,7 +215,7 @@ class OffroadTire(Fmi2Slave):
         super().__init__(**kwargs)
         self.values: dict[str, object] = {}
         self.overridden: set[str] = set()
-        self.model: TransientTire | None = None
+        self.model = None  # a tire model from offroad_tire.models (the TransientTire interface)
         self.soil = None
         self._soil_key = None
         self._soil_current = None
@@ -271,9 +302,16 @@ class OffroadTire(Fmi2Slave):
             self.values[name] = getattr(tire, key)
         self._inputs()  # inputs set before initialisation are checked against their ranges by their FMU names
         self.soil = soil
-        self.model = TransientTire(tire, self._soil_from_inputs(), mode=mode, low_speed=self.values["low_speed"],
-                                   cell_size=self.values["terrain.cell_size"],
-                                   max_cells=self.values["terrain.max_cells"])
+        name = self.values["model"]
+        bead = Bead(friction=self.values["rim.friction"], seat_area=self.values["rim.seat_area"],
+                    bead_radius=self.values["rim.bead_radius"], load_share=self.values["rim.load_share"])
+        surface = self._path("stiremod", self.values["stiremod_file"]) if name == "stiremod" else None
+        self._fit_warned = False
+        self.model = make_tire_model(name, tire, self._soil_from_inputs(), mode=mode,
+                                     low_speed=self.values["low_speed"], bead=bead, surface=surface,
+                                     vertical_stiffness=self.values["tire.vertical_stiffness"],
+                                     cell_size=self.values["terrain.cell_size"],
+                                     max_cells=self.values["terrain.max_cells"])
         self._evaluate(0.0)
 
     def _soil_from_inputs(self):
@@ -301,15 +339,27 @@ class OffroadTire(Fmi2Slave):
     def _evaluate(self, dt: float) -> None:
         inputs = self._inputs()
         self.model.set_soil(self._soil_from_inputs())
+        if self.values["model"] == "stiremod":
+            surface = self.values["stiremod.surface"] or self.values["stiremod_file"]
+            self.model.set_surface(self._path("stiremod", surface))
         result = self.model.step(inputs, dt)
         st, v = result.state, self.values
+        if result.out_of_range and not self._fit_warned:  # sand_mf left its fit: say so once (docs/models.md)
+            self._fit_warned = True
+            self._report(f"model sand_mf: load {st.Fz:.0f} N, slip or slip angle outside the fitted range "
+                         "(6-10 kN, |I_x| <= 80 %, |alpha| <= 16 deg): clamped; warned once", Fmi2Status.warning)
         v.update({"Fx": st.Fx, "Fy": st.Fy, "Fz": st.Fz, "Mx": st.Mx, "My": st.My, "Mz": st.Mz,
                   "sinkage": st.sinkage, "slip_ratio": result.slip_ratio, "slip_angle": result.slip_angle,
                   "entry_angle": st.entry_angle, "exit_angle": st.exit_angle, "contact_length": st.contact_length,
                   "tire_deflection": st.deflection, "rolling_radius": st.rolling_radius,
                   "rut_depth": result.rut_depth, "pass_count": result.pass_count, "flexible": st.flexible,
                   "compaction_resistance": st.compaction_resistance, "bulldozing_force": st.bulldozing_force,
-                  "lateral_shear_force": st.lateral_shear_force, "gross_traction": st.gross_traction})
+                  "lateral_shear_force": st.lateral_shear_force, "gross_traction": st.gross_traction,
+                  "lateral_deflection": st.lateral_deflection, "section_flat_width": st.section_flat_width,
+                  "rim_slip_rate": result.rim_slip_rate,
+                  "carcass_omega": inputs.omega if result.carcass_omega is None else result.carcass_omega,
+                  "bead_torque_limit": 0.0 if math.isinf(result.bead_torque_limit) else result.bead_torque_limit,
+                  "fit_out_of_range": result.out_of_range})
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self.model is None:
