@@ -99,8 +99,13 @@ class SteadyTire:
         return replace(state, section_flat_width=shape.flat_width)
 
     # --- load pose --------------------------------------------------------------------------------
-    def at_load(self, load: float, point: OperatingPoint = OperatingPoint()) -> ContactState:
-        """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved."""
+    def at_load(self, load: float, point: OperatingPoint = OperatingPoint(), *,
+                guess: float | None = None) -> ContactState:
+        """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved.
+
+        ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; the
+        secant method from there needs about a third of the evaluations of the bracketed solve it falls back to.
+        """
         _check("load", load, 0.0, 1e6, "N")
         point.validate()
         R = self.tire.unloaded_radius
@@ -113,6 +118,10 @@ class SteadyTire:
         def residual(z: float) -> float:
             return self.at_height(R - z, point, load_hint=load).Fz - load
 
+        if guess is not None and z_low < guess < z_max:
+            z = self._secant(residual, guess, load)
+            if z is not None and z_low < z <= z_max:
+                return self.at_height(R - z, point, load_hint=load)
         z_high = surface + 0.01 * R
         while residual(z_high) < 0.0:
             if z_high >= z_max:
@@ -124,6 +133,22 @@ class SteadyTire:
         z = brentq(residual, z_low, z_high, xtol=1e-10, rtol=1e-10)
         state = self.at_height(R - z, point, load_hint=load)
         return state
+
+    @staticmethod
+    def _secant(residual, guess: float, load: float) -> float | None:
+        """Root of ``residual`` near ``guess`` by the secant method, or None (the caller brackets instead)."""
+        z0, z1 = guess, guess * (1.0 + 1e-3) + 1e-7
+        f0, f1 = residual(z0), residual(z1)
+        for _ in range(12):
+            if f1 == f0:
+                return None
+            z0, z1, f0 = z1, z1 - f1 * (z1 - z0) / (f1 - f0), f1
+            if not z1 > 0.0:
+                return None
+            f1 = residual(z1)
+            if abs(z1 - z0) <= 1e-10 * max(z1, 1e-3) and abs(f1) <= 1e-6 * max(load, 1.0):
+                return z1
+        return None
 
     def towed(self, load: float, point: OperatingPoint = OperatingPoint()) -> ContactState:
         """Free-rolling (zero axle torque) state at ``load``: the slip that makes the driving torque vanish."""

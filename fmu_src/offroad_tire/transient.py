@@ -50,6 +50,7 @@ class TransientState:
     cell: tuple[int, int] | None = None  # terrain cell under the hub
     cell_sinkage: float = 0.0  # deepest sinkage reached in that cell on this pass
     initialised: bool = False
+    load_depth: float = 0.0  # load mode: depth of the tire bottom found last step, the next solve's start (m)
 
     def copy(self) -> "TransientState":
         return replace(self)
@@ -161,7 +162,8 @@ class TransientTire:
         height = w.z - w.terrain_z
         point = OperatingPoint(st.slip_ratio, slip_angle, memory, w.inflation_pressure)
         if self.mode == "load":
-            state = self.model.at_load(w.load, point)
+            state = self.model.at_load(w.load, point, guess=st.load_depth or None)
+            st.load_depth = state.deflection + state.sinkage if state.Fz > 0.0 else 0.0
         else:
             state = self.model.at_height(height, point)
 
@@ -202,11 +204,11 @@ class TransientTire:
         st = self.state
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
-                          st.initialised], "terrain": self.terrain.to_data()}
+                          st.initialised, st.load_depth], "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
         s = data["state"]
         cell = s[6]
         self.state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
-                                    float(s[7]), bool(s[8]))
+                                    float(s[7]), bool(s[8]), float(s[9]))
         self.terrain.from_data(data["terrain"])
