@@ -108,7 +108,7 @@ def build(dest: Path) -> Path:
     helpers = str(Path(__file__).resolve().parent)
     if helpers not in sys.path:
         sys.path.insert(0, helpers)
-    from elf_python import environment_json, link_libpython
+    from elf_python import disable_exit_finaliser, environment_json, link_libpython
 
     bootstrap = ROOT / "fmu_src" / "python_env.py"
     dest.mkdir(parents=True, exist_ok=True)
@@ -132,6 +132,11 @@ def build(dest: Path) -> Path:
                     elif (item.filename.startswith("binaries/linux64/") and item.filename.endswith(".so")
                           and sys.platform.startswith("linux")):
                         data = link_libpython(data)  # DT_NEEDED libpython + RUNPATH: loads in a C host
+                        # after patchelf, so the bytes checked are the bytes shipped: pythonfmu's .fini_array hook
+                        # writes to freed memory at process exit (docs/c_hosts.md, "Process exit")
+                        data, problem = disable_exit_finaliser(data)
+                        if problem:
+                            print(f"WARNING: {item.filename}: {problem}", file=sys.stderr)
                     out.writestr(item, data)
                 # the build environment's site-packages, as data for python_env.py (docs/c_hosts.md)
                 out.writestr("resources/python_env.json", environment_json())
