@@ -194,6 +194,8 @@ def _summary(m: Manoeuvre, h: dict, stop_time, stop_s, brake_s, wall: float, ste
         "creep_after_stop": float(h["path_s"][-1] - stop_s) if stopped else float("nan"),  # m, during hold
         # sideways sliding left at standstill (m/s, m during hold): should be zero, see STOP_SPEED
         "lateral_speed_at_stop": float(abs(np.interp(stop_time, h["t"], h["v"]))) if stopped else float("nan"),
+        # still sliding sideways at the end of the hold (a skid in progress when forward motion ends is physical)
+        "lateral_speed_at_end": float(abs(h["v"][-1])) if stopped else float("nan"),
         "lateral_creep_after_stop": float(np.hypot(h["x"][-1] - np.interp(stop_time, h["t"], h["x"]),
                                                    h["y"][-1] - np.interp(stop_time, h["t"], h["y"])))
         if stopped else float("nan"),

@@ -53,10 +53,9 @@ def run_cli(kind: str, argv=None) -> manoeuvres.Result:
               f"(from {s['speed_at_brake'] * 3.6:.2f} km/h)")
     else:
         print(f"{kind} braking on {args.soil}: not stopped after {args.t_max:.0f} s")
-    if s["stopped"] and s["lateral_speed_at_stop"] > manoeuvres.STOP_SPEED:
-        print(f"WARNING: at standstill the vehicle still slides sideways at {s['lateral_speed_at_stop'] * 100:.1f} "
-              f"cm/s with the wheels braked: the FMU's lateral force does not fade at rest after cornering "
-              f"(docs/hosts.md 'FMU findings')")
+    if s["stopped"] and s["lateral_speed_at_end"] > manoeuvres.STOP_SPEED:
+        print(f"WARNING: {result.config['hold']:.1f} s after stopping the vehicle still slides sideways at "
+              f"{s['lateral_speed_at_end'] * 100:.1f} cm/s with the wheels braked (docs/hosts.md 'FMU findings')")
     if kind == "curve":
         print(f"path deviation: {s['path_deviation_at_brake'] * 100:.1f} cm at brake start, max "
               f"{s['max_path_deviation'] * 100:.1f} cm while braking")

@@ -200,7 +200,7 @@ _TIRE_OVERRIDES = {"tire.radius": "unloaded_radius", "tire.width": "width",
 # that crashed hosts at fmi2FreeInstance). A deliberate failure therefore first parks one extra reference to each
 # here; everything else is caught inside the slave. One entry per failure, so it stays small.
 _FAILED: list = []
-STATE_FORMAT = "OffroadTire-state-2"  # 2: load-mode solve start in the transient state
+STATE_FORMAT = "OffroadTire-state-3"  # 2: load-mode solve start; 3: lagged sinkage slip, W-frame slip angle
 
 
 class FmuError(Exception):

@@ -20,7 +20,7 @@ from test_fmu import rolling
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fmu_src"))
-from OffroadTire import VARIABLES
+from OffroadTire import STATE_FORMAT, VARIABLES  # noqa: E402  the variable table is the documented contract
 
 REJECTED = (3, 4)  # fmi2Error or fmi2Fatal: the call failed
 
@@ -151,7 +151,7 @@ def _blob(inst):
     lambda b: bytes(x ^ 0x5A for x in b),                             # garbage
     lambda b: b"\x80\x04\x95pickle?",                                # a pickle header is not data we read
     lambda b: json.dumps({"format": "SomeOtherFMU", "values": {}}).encode(),   # foreign
-    lambda b: b.replace(b'"OffroadTire-state-2"', b'"OffroadTire-state-1"'),  # another version
+    lambda b: b.replace(STATE_FORMAT.encode(), b"OffroadTire-state-0"),  # another version
     lambda b: b.replace(b'"terrain": [', b'"terrain": [["x"], '),      # bad terrain cell
 ])
 def test_corrupted_or_foreign_state_is_rejected_and_changes_nothing(tire_fmu, corrupt):
@@ -169,7 +169,7 @@ def test_corrupted_or_foreign_state_is_rejected_and_changes_nothing(tire_fmu, co
 def test_state_blob_is_plain_json_not_code(tire_fmu):
     rolling(tire_fmu, 1e-3, 30, slip=0.2)
     state = json.loads(_blob(tire_fmu))
-    assert state["format"] == "OffroadTire-state-2" and "terrain" in state["model"]
+    assert state["format"] == STATE_FORMAT and "terrain" in state["model"]
 
 
 # --- reset, lift-off, many instances ------------------------------------------------------------------------

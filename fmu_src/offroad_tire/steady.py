@@ -30,6 +30,7 @@ class OperatingPoint:
     slip_angle: float = 0.0  # rad, -pi/2 .. pi/2
     memory_sinkage: float = 0.0  # deepest sinkage earlier passes left in this ground (m); 0 = virgin
     inflation_pressure: float | None = None  # Pa; None = the tire file's value
+    sinkage_slip: float | None = None  # slip of the slip-sinkage exponent (D6); None = slip_ratio (steady state)
 
     def validate(self) -> None:
         _check("slip_ratio", self.slip_ratio, -1.0, 1.0, "1")
@@ -37,6 +38,8 @@ class OperatingPoint:
         _check("memory_sinkage", self.memory_sinkage, 0.0, 10.0, "m")
         if self.inflation_pressure is not None:
             _check("inflation_pressure", self.inflation_pressure, 1e4, 2e6, "Pa")
+        if self.sinkage_slip is not None:
+            _check("sinkage_slip", self.sinkage_slip, -1.0, 1.0, "1")
 
 
 def _check(name: str, value: float, low: float, high: float, unit: str) -> None:
@@ -64,7 +67,7 @@ class SteadyTire:
         _check("hub_height", hub_height, -10.0, 100.0, "m")
         model, tire, soil = self.contact, self.tire, self.soil
         s = point.slip_ratio
-        law = model.pressure_law(s, point.memory_sinkage)
+        law = model.pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage)
         p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
         # Rigid or flexible (ref. 3.2): the carcass carries at most p_i + p_c. Where the rigid wheel's bottom
         # would sink deeper than the depth at which the soil carries that pressure (Bekker's critical
@@ -155,7 +158,8 @@ class SteadyTire:
 
         def torque(s: float) -> float:
             return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage,
-                                                     point.inflation_pressure)).driving_torque
+                                                     point.inflation_pressure, point.sinkage_slip)).driving_torque
 
         s = brentq(torque, -0.5, 0.5, xtol=1e-9)
-        return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage, point.inflation_pressure))
+        return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage, point.inflation_pressure,
+                                                 point.sinkage_slip))

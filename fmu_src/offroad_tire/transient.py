@@ -41,8 +41,8 @@ class WheelInputs:
 class TransientState:
     """Everything the tire remembers between steps (plain numbers: saved and restored as data)."""
 
-    slip_ratio: float = 0.0  # relaxed Wong slip
-    tan_slip_angle: float = 0.0  # relaxed tan(alpha)
+    slip_ratio: float = 0.0  # relaxed Wong slip, in the frame of travel
+    tan_slip_angle: float = 0.0  # relaxed tan(alpha), W frame (unchanged when the travel direction flips)
     bulldozing_force: float = 0.0  # built-up lateral bulldozing force, forward-travel frame (N)
     bulldozing_Mx: float = 0.0
     bulldozing_Mz: float = 0.0
@@ -51,6 +51,8 @@ class TransientState:
     cell_sinkage: float = 0.0  # deepest sinkage reached in that cell on this pass
     initialised: bool = False
     load_depth: float = 0.0  # load mode: depth of the tire bottom found last step, the next solve's start (m)
+    sinkage_slip: float = 0.0  # slip of the slip-sinkage exponent, lagged over one contact length (D22)
+    contact_length: float = 0.0  # last step's contact length (m), the lag distance of sinkage_slip
 
     def copy(self) -> "TransientState":
         return replace(self)
@@ -143,31 +145,46 @@ class TransientTire:
         v_min = self.low_speed
         reference = max(abs(roll_x), v_x, v_min)
         slip_target = max(-1.0, min(1.0, (roll_x - v_x) / reference))  # Wong slip for either sign
-        tan_target = v_y / max(v_x, v_min)
+        tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
         distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
 
         if not st.initialised:
             st.slip_ratio, st.tan_slip_angle, st.initialised = slip_target, tan_target, True
+            st.sinkage_slip = slip_target
         else:
-            # relaxation lengths: first-order lags in rolled distance, plus v_min so that they settle at rest
+            # relaxation lengths: first-order lags in the distance the contact moves over the ground (rolled, and
+            # for the lateral lag also slid sideways), plus v_min so that they settle at rest
             rate = (max(v_x, abs(roll_x)) + v_min) * dt
+            rate_y = (max(math.hypot(v_x, v_y), abs(roll_x)) + v_min) * dt
             st.slip_ratio += (slip_target - st.slip_ratio) * -math.expm1(-rate / self.tire.relaxation_length_x)
-            st.tan_slip_angle += (tan_target - st.tan_slip_angle) * -math.expm1(-rate / self.tire.relaxation_length_y)
-        slip_angle = math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))
+            st.tan_slip_angle += (tan_target - st.tan_slip_angle) * -math.expm1(-rate_y / self.tire.relaxation_length_y)
+            # D23: the lag is the carcass winding up while the contact sticks. Once the lateral shear displacement
+            # over the patch exceeds 3 K_y (Janosi shear 95 % developed) the contact slides and the force follows
+            # the slip direction: the relaxed slip stays within that band of the current one
+            span = max(st.contact_length, self.tire.relaxation_length_x)
+            band = 3.0 * self.model.soil.K_y / span
+            st.tan_slip_angle = min(max(st.tan_slip_angle, tan_target - band), tan_target + band)
+            # D22: slip-sinkage develops as fresh soil passes under the slipping tire, over one contact length
+            st.sinkage_slip += (st.slip_ratio - st.sinkage_slip) * -math.expm1(-rate / span)
+        slip_angle = direction * math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))  # in the frame of travel
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
         key = self.terrain.key(w.x, w.y)
         cell_depth, cell_passes = self.terrain.get(key)
         memory = max(cell_depth, w.prior_rut_depth)
         height = w.z - w.terrain_z
-        point = OperatingPoint(st.slip_ratio, slip_angle, memory, w.inflation_pressure)
+        point = OperatingPoint(st.slip_ratio, slip_angle, memory, w.inflation_pressure,
+                               max(-1.0, min(1.0, st.sinkage_slip)))
         if self.mode == "load":
             state = self.model.at_load(w.load, point, guess=st.load_depth or None)
             st.load_depth = state.deflection + state.sinkage if state.Fz > 0.0 else 0.0
         else:
             state = self.model.at_height(height, point)
 
-        # lateral bulldozing builds up over travelled distance (seed 002 X_c, ref. 10.3)
+        # lateral bulldozing builds up over travelled distance (seed 002 X_c, ref. 10.3). It is a passive earth
+        # resistance: it only opposes the lateral slip, so a wedge built up before the slip reversed is gone
+        if st.bulldozing_force * state.bulldozing_force < 0.0:
+            st.bulldozing_force = st.bulldozing_Mx = st.bulldozing_Mz = 0.0
         gain = -math.expm1(-(distance + v_min * dt) / self.tire.bulldozing_length)
         st.bulldozing_force += (state.bulldozing_force - st.bulldozing_force) * gain
         bull_mx, bull_mz = state.bulldozing_Mx, state.bulldozing_Mz
@@ -176,11 +193,13 @@ class TransientTire:
 
         # low-speed fade: horizontal forces vanish with the slip velocities at rest, so a wheel at rest stays
         # at rest (no creep from the rolling-resistance term of the steady model)
+        # longitudinal forces fade with the longitudinal motion only: a wheel sliding purely sideways has no Fx
         fade = min(1.0, max(v_x, abs(roll_x), abs(v_y)) / v_min)
+        fade_x = min(1.0, max(v_x, abs(roll_x)) / v_min)
         Fy = (state.lateral_shear_force + st.bulldozing_force) * fade
         Mx = (state.Mx - bull_mx + st.bulldozing_Mx) * fade
         Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
-        Fx, My = state.Fx * fade, state.My * fade
+        Fx, My = state.Fx * fade_x, state.My * fade_x
         out = replace(state, Fx=direction * Fx, Fy=direction * Fy, Mx=direction * Mx, My=direction * My, Mz=Mz,
                       bulldozing_force=direction * st.bulldozing_force * fade)
 
@@ -194,6 +213,7 @@ class TransientTire:
         if state.Fz > 0.0:
             st.cell_sinkage = max(st.cell_sinkage, state.sinkage)
         st.travelled += distance
+        st.contact_length = state.contact_length
         passes = max(cell_passes, w.prior_passes) + (1 if state.Fz > 0.0 else 0)
         return TransientResult(out, st.slip_ratio,
                                math.atan2(v_lat, max(abs(v_long), v_min)), passes,
@@ -204,11 +224,12 @@ class TransientTire:
         st = self.state
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
-                          st.initialised, st.load_depth], "terrain": self.terrain.to_data()}
+                          st.initialised, st.load_depth, st.sinkage_slip, st.contact_length],
+                "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
         s = data["state"]
         cell = s[6]
         self.state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
-                                    float(s[7]), bool(s[8]), float(s[9]))
+                                    float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]))
         self.terrain.from_data(data["terrain"])
