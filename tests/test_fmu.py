@@ -192,7 +192,10 @@ def test_second_pass_over_a_rut_sinks_less(fmu_path):
         assert rut == pytest.approx(first_sinkage)
         assert rear.get("pass_count") == 2
         assert rear.get("compaction_resistance") < front.get("compaction_resistance")
-        assert rear.get("sinkage") < first_sinkage + 0.2 * first_sinkage
+        # the second pass reloads the compacted soil (Wong) and digs on below the first pass's deepest point, by
+        # less than half what the first pass sank: with the memory ignored the increment would be 0, with the rut
+        # taken as a fresh surface it would equal the first sinkage
+        assert 0.0 < rear.get("sinkage") - rut < 0.5 * first_sinkage
     finally:
         front.close()
         if rear:
