@@ -9,8 +9,8 @@ docs/hosts.md "Regression". In short: the co-simulation is deterministic (fixed 
 repeat), so a rerun on the same machine reproduces the references exactly (measured: all differences 0); the
 tolerances absorb floating-point differences between machines and library builds, measured by perturbing the
 start speed by 1e-9 (relative): forces move by <= 2e-4 N, distances by 4e-9 m, i.e. 1e-5 of the tolerances or
-less. Changes that matter exceed them: 1 % on the sand's k'_phi moves Fx_fl by 334 N (straight) and 2.9 kN
-(curve); a brake ramp of 0.21 s instead of 0.2 s moves forces by 1.4-6.7 kN.
+less. Changes that matter exceed them (docs/hosts.md gives the current figures): 1 % on the sand's k'_phi moves
+Fx_fl by about 200 N; a brake ramp of 0.21 s instead of 0.2 s moves forces by 0.2-2.4 kN.
 """
 
 from __future__ import annotations

@@ -53,6 +53,7 @@ class TransientState:
     load_depth: float = 0.0  # load mode: depth of the tire bottom found last step, the next solve's start (m)
     sinkage_slip: float = 0.0  # slip of the slip-sinkage exponent, lagged over one contact length (D22)
     contact_length: float = 0.0  # last step's contact length (m), the lag distance of sinkage_slip
+    normal_load: float = 0.0  # last step's Fz (N): bounds the carcass wind-up (D23)
 
     def copy(self) -> "TransientState":
         return replace(self)
@@ -143,8 +144,10 @@ class TransientTire:
         direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
         v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
         v_min = self.low_speed
+        # Wong slip for either sign, in the frame of travel: when the travel direction flips, the braking slip of a
+        # stopping wheel keeps opposing the motion (kept in W it pushed a stopped car backwards, see D23)
         reference = max(abs(roll_x), v_x, v_min)
-        slip_target = max(-1.0, min(1.0, (roll_x - v_x) / reference))  # Wong slip for either sign
+        slip_target = max(-1.0, min(1.0, (roll_x - v_x) / reference))
         tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
         distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
 
@@ -161,19 +164,29 @@ class TransientTire:
             # D23: the lag is the carcass winding up while the contact sticks. Once the lateral shear displacement
             # over the patch exceeds 3 K_y (Janosi shear 95 % developed) the contact slides and the force follows
             # the slip direction: the relaxed slip stays within that band of the current one
+            # (not for the longitudinal slip: there the lag is what keeps the explicit coupling with a host's wheel
+            # spin stable at low speed; without it a braked wheel on stiff clay locked and spun on alternate steps)
             span = max(st.contact_length, self.tire.relaxation_length_x)
             band = 3.0 * self.model.soil.K_y / span
+            if self.tire.lateral_compliance > 0.0:
+                # nor can the carcass wind up beyond its deflection at the Mohr-Coulomb limit force, C_l F_lim:
+                # tan(alpha) relaxes over sigma_y, so the band in tan(alpha) is C_l F_lim / sigma_y
+                soil = self.model.soil
+                limit = soil.cohesion * st.contact_length * self.tire.width + st.normal_load * math.tan(
+                    soil.friction_angle)
+                band = min(band, self.tire.lateral_compliance * limit / self.tire.relaxation_length_y)
             st.tan_slip_angle = min(max(st.tan_slip_angle, tan_target - band), tan_target + band)
             # D22: slip-sinkage develops as fresh soil passes under the slipping tire, over one contact length
             st.sinkage_slip += (st.slip_ratio - st.sinkage_slip) * -math.expm1(-rate / span)
         slip_angle = direction * math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))  # in the frame of travel
+        slip = st.slip_ratio
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
         key = self.terrain.key(w.x, w.y)
         cell_depth, cell_passes = self.terrain.get(key)
         memory = max(cell_depth, w.prior_rut_depth)
         height = w.z - w.terrain_z
-        point = OperatingPoint(st.slip_ratio, slip_angle, memory, w.inflation_pressure,
+        point = OperatingPoint(slip, slip_angle, memory, w.inflation_pressure,
                                max(-1.0, min(1.0, st.sinkage_slip)))
         if self.mode == "load":
             state = self.model.at_load(w.load, point, guess=st.load_depth or None)
@@ -213,9 +226,9 @@ class TransientTire:
         if state.Fz > 0.0:
             st.cell_sinkage = max(st.cell_sinkage, state.sinkage)
         st.travelled += distance
-        st.contact_length = state.contact_length
+        st.contact_length, st.normal_load = state.contact_length, max(state.Fz, 0.0)
         passes = max(cell_passes, w.prior_passes) + (1 if state.Fz > 0.0 else 0)
-        return TransientResult(out, st.slip_ratio,
+        return TransientResult(out, slip,
                                math.atan2(v_lat, max(abs(v_long), v_min)), passes,
                                max(memory, st.cell_sinkage), direction)
 
@@ -224,12 +237,12 @@ class TransientTire:
         st = self.state
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
-                          st.initialised, st.load_depth, st.sinkage_slip, st.contact_length],
+                          st.initialised, st.load_depth, st.sinkage_slip, st.contact_length, st.normal_load],
                 "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
         s = data["state"]
         cell = s[6]
         self.state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
-                                    float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]))
+                                    float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]), float(s[12]))
         self.terrain.from_data(data["terrain"])
