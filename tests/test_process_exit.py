@@ -278,7 +278,9 @@ def test_exit_hook_is_not_called_at_exit_under_gdb(probe, unzipped, control, fmu
     for key, (calls, done) in results.items():
         if "ptrace" in done.stdout + done.stderr and "exited normally" not in done.stdout:
             pytest.skip(f"gdb cannot trace here: {done.stderr.strip()[-200:]}")
-        assert "exited normally" in done.stdout, f"{key}\n{_report(done)}"
+        if key[1] == "shipped":
+            assert "exited normally" in done.stdout, f"{key}\n{_report(done)}"
+        # the unpatched control may abort after the hook ran ("corrupted double-linked list": the defect itself)
         assert calls == (1 if key[1] == "control" else 0), f"{key}: {calls} calls\n{_report(done)}"
 
 
