@@ -217,7 +217,7 @@ class Vehicle:
         mu = p.unsprung_mass
         fxb, fyb, mz_sum = [0.0] * 4, [0.0] * 4, 0.0
         pitch_torque = roll_torque = 0.0
-        for i, (Fx, Fy, Fz, Mx, My, Mz, *_rest) in enumerate(self.out):
+        for i, (Fx, Fy, _Fz, Mx, My, Mz, *_rest) in enumerate(self.out):
             c, s = math.cos(deltas[i]), math.sin(deltas[i])
             fxb[i], fyb[i] = Fx * c - Fy * s, Fx * s + Fy * c
             xi, yi = self.pos[i]

@@ -219,7 +219,7 @@ class OffroadTire(Fmi2Slave):
         self.soil = None
         self._soil_key = None
         self._soil_current = None
-        for name, typ, causality, variability, unit, low, high, start, text in VARIABLES:
+        for name, typ, causality, variability, _unit, _low, _high, start, text in VARIABLES:
             self.values[name] = _CAST[typ](start) if start is not None else _CAST[typ]()
             var = _PY[typ](name, causality=_CAUSALITY[causality], variability=_VARIABILITY[variability],
                            description=text, getter=self._getter(name), setter=self._setter(name, typ, variability),
