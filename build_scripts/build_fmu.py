@@ -108,7 +108,7 @@ def build(dest: Path) -> Path:
     helpers = str(Path(__file__).resolve().parent)
     if helpers not in sys.path:
         sys.path.insert(0, helpers)
-    from elf_python import disable_exit_finaliser, environment_json, link_libpython
+    from elf_python import BuildError, disable_exit_finaliser, environment_json, link_libpython
 
     bootstrap = ROOT / "fmu_src" / "python_env.py"
     dest.mkdir(parents=True, exist_ok=True)
@@ -131,7 +131,11 @@ def build(dest: Path) -> Path:
                         data = complete_model_description(data, table)
                     elif (item.filename.startswith("binaries/linux64/") and item.filename.endswith(".so")
                           and sys.platform.startswith("linux")):
-                        data = link_libpython(data)  # DT_NEEDED libpython + RUNPATH: loads in a C host
+                        try:
+                            data = link_libpython(data)  # DT_NEEDED libpython + RUNPATH: loads in a C host
+                        except BuildError as exc:  # Python hosts still work; C hosts then need LD_PRELOAD
+                            print(f"WARNING: {item.filename}: not linked to libpython, C hosts will need "
+                                  f"LD_PRELOAD (docs/c_hosts.md): {exc}", file=sys.stderr)
                         # after patchelf, so the bytes checked are the bytes shipped: pythonfmu's .fini_array hook
                         # writes to freed memory at process exit (docs/c_hosts.md, "Process exit")
                         data, problem = disable_exit_finaliser(data)

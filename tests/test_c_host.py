@@ -13,6 +13,7 @@ import json
 import shutil
 import subprocess
 import sys
+import sysconfig
 import time
 import xml.etree.ElementTree as ET
 import zipfile
@@ -53,6 +54,8 @@ def host(tmp_path_factory) -> Path:
     compiler = _compiler()
     if compiler is None:
         pytest.skip("no C compiler (cc, gcc or clang) on PATH")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        pytest.skip("the build Python has no shared libpython, so the build could not link the FMU binary to it")
     exe = tmp_path_factory.mktemp("c_host") / "host"
     # -ffp-contract=off: the host's own arithmetic (t += dt, x = v t) rounds exactly like Python's
     subprocess.run([compiler, "-std=c11", "-O2", "-Wall", "-ffp-contract=off", f"-I{FMI_HEADERS}",
