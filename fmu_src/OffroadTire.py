@@ -219,6 +219,7 @@ class OffroadTire(Fmi2Slave):
         self.soil = None
         self._soil_key = None
         self._soil_current = None
+        self._surface_paths: dict[str, str] = {}  # STIREMOD set name -> resolved file
         for name, typ, causality, variability, _unit, _low, _high, start, text in VARIABLES:
             self.values[name] = _CAST[typ](start) if start is not None else _CAST[typ]()
             var = _PY[typ](name, causality=_CAUSALITY[causality], variability=_VARIABILITY[variability],
@@ -340,8 +341,10 @@ class OffroadTire(Fmi2Slave):
         inputs = self._inputs()
         self.model.set_soil(self._soil_from_inputs())
         if self.values["model"] == "stiremod":
-            surface = self.values["stiremod.surface"] or self.values["stiremod_file"]
-            self.model.set_surface(self._path("stiremod", surface))
+            name = self.values["stiremod.surface"] or self.values["stiremod_file"]
+            if name not in self._surface_paths:  # resolve a set's file once, not every step
+                self._surface_paths[name] = self._path("stiremod", name)
+            self.model.set_surface(self._surface_paths[name])
         result = self.model.step(inputs, dt)
         st, v = result.state, self.values
         if result.out_of_range and not self._fit_warned:  # sand_mf left its fit: say so once (docs/models.md)

@@ -36,13 +36,6 @@ def rolling(inst, dt, steps, *, slip=0.0, alpha=0.0, height=0.352, speed=SPEED, 
     return inst
 
 
-@pytest.fixture
-def tire_fmu(fmu_path):
-    inst = Instance(fmu_path).initialise()
-    yield inst
-    inst.close()
-
-
 def test_fmu_passes_fmpy_validation_without_messages(fmu_path):
     assert validate_fmu(str(fmu_path)) == []
 

@@ -131,13 +131,6 @@ def test_fixed_parameter_cannot_change_after_initialisation(tire_fmu):
     assert tire_fmu.get("tire.radius") == radius
 
 
-@pytest.fixture
-def tire_fmu(fmu_path):
-    inst = Instance(fmu_path).initialise()
-    yield inst
-    inst.close()
-
-
 # --- FMU state blobs are data ------------------------------------------------------------------------------
 def _blob(inst):
     state = inst.fmu.getFMUstate()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .contact import ContactState
 from .parameters import Soil, Tire
-from .transient import TerrainMemory, TransientResult, WheelInputs
+from .transient import TerrainMemory, TransientResult, WheelInputs, travel_frame
 
 
 def default_vertical_stiffness(tire: Tire) -> float:
@@ -72,15 +72,8 @@ class EmpiricalTire:
 
     # --- kinematics ---------------------------------------------------------------------------
     def _kinematics(self, w: WheelInputs, dt: float, radius: float) -> Kinematics:
-        c, s_ = math.cos(w.yaw), math.sin(w.yaw)
-        v_long = w.vx * c + w.vy * s_
-        v_lat = -w.vx * s_ + w.vy * c
-        roll = w.omega * radius
-        direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
-        v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
         v_min = self.low_speed
-        reference = max(abs(roll_x), v_x, v_min)
-        slip = max(-1.0, min(1.0, (roll_x - v_x) / reference))
+        v_long, v_lat, direction, v_x, v_y, roll_x, slip = travel_frame(w, radius, v_min)
         tan_alpha = max(-1e3, min(1e3, v_y / max(v_x, v_min)))
         R = self.tire.unloaded_radius
         if self.mode == "load":

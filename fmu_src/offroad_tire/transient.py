@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from .contact import ContactState
 from .parameters import Soil, Tire
@@ -90,6 +91,32 @@ class TerrainMemory:
         self.cells = OrderedDict(((int(a), int(b)), (float(d), int(p))) for a, b, d, p in data)
 
 
+class TravelFrame(NamedTuple):
+    v_long: float  # wheel-centre velocity along the wheel heading, W frame (m/s)
+    v_lat: float  # ... to the left, W frame (m/s)
+    direction: int  # +1 forward travel, -1 reversing
+    v_x: float  # travel speed in the frame of travel, >= 0 unless the wheel turns faster than it travels
+    v_y: float  # lateral velocity in the frame of travel
+    roll_x: float  # omega R in the frame of travel
+    slip: float  # Wong slip in the frame of travel, -1 .. 1
+
+
+def travel_frame(w: WheelInputs, radius: float, v_min: float) -> TravelFrame:
+    """Wheel-frame velocities and the frame of travel the steady models are evaluated in (every tire model).
+
+    Reversing is forward travel of the wheel turned by 180 deg about z. The Wong slip is taken in the frame of
+    travel: when the travel direction flips, the braking slip of a stopping wheel keeps opposing the motion (kept
+    in W it pushed a stopped car backwards, see D23).
+    """
+    c, s = math.cos(w.yaw), math.sin(w.yaw)
+    v_long, v_lat = w.vx * c + w.vy * s, -w.vx * s + w.vy * c
+    roll = w.omega * radius
+    direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
+    v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
+    slip = max(-1.0, min(1.0, (roll_x - v_x) / max(abs(roll_x), v_x, v_min)))
+    return TravelFrame(v_long, v_lat, direction, v_x, v_y, roll_x, slip)
+
+
 @dataclass
 class TransientResult:
     state: ContactState
@@ -135,19 +162,9 @@ class TransientTire:
         return self._step(w, dt, record=True)
 
     def _step(self, w: WheelInputs, dt: float, *, record: bool) -> TransientResult:
-        st, R = self.state, self.tire.unloaded_radius
-        c, s_ = math.cos(w.yaw), math.sin(w.yaw)
-        v_long = w.vx * c + w.vy * s_  # W-frame velocities
-        v_lat = -w.vx * s_ + w.vy * c
-        roll = w.omega * R
-        # evaluate in the frame of travel: reversing is forward travel of the wheel turned by 180 deg about z
-        direction = 1 if (v_long if abs(v_long) > 1e-9 else roll) >= 0.0 else -1
-        v_x, v_y, roll_x = direction * v_long, direction * v_lat, direction * roll
+        st = self.state
         v_min = self.low_speed
-        # Wong slip for either sign, in the frame of travel: when the travel direction flips, the braking slip of a
-        # stopping wheel keeps opposing the motion (kept in W it pushed a stopped car backwards, see D23)
-        reference = max(abs(roll_x), v_x, v_min)
-        slip_target = max(-1.0, min(1.0, (roll_x - v_x) / reference))
+        v_long, v_lat, direction, v_x, v_y, roll_x, slip_target = travel_frame(w, self.tire.unloaded_radius, v_min)
         tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
         distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
 

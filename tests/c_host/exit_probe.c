@@ -9,7 +9,7 @@
  *   "PY-ATEXIT"                 written by a Python atexit function: Py_Finalize ran (at any point of the exit);
  *   "EXIT-PROBE initialized=N"  Py_IsInitialized() in a C atexit handler registered before dlopen, so it runs
  *                               after the library's own __cxa_atexit handlers and before _dl_fini.
- * Exit codes: 0 ok, 2 usage, 3 dlopen, 4 missing symbol, 5 instantiate, 6 an FMI call not fmi2OK.
+ * Exit codes: 0 ok, 2 usage, 3 dlopen, 5 instantiate; 4 and 6 as in fmi_host.h.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2FunctionTypes.h"
+#include "fmi_host.h"
 
 typedef int (*IntF)(void);
 typedef void (*ReleaseF)(int);
@@ -30,35 +30,6 @@ static void report(void) {
     printf("EXIT-PROBE initialized=%d\n", py_is_initialized ? py_is_initialized() : -1);
     fflush(stdout);
 }
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    (void)env; (void)instance; (void)category;
-    va_list args;
-    printf("[log %d] ", (int)status);
-    va_start(args, message);
-    vprintf(message ? message : "", args);
-    va_end(args);
-    printf("\n");
-    fflush(stdout);
-}
-
-static void *need(void *lib, const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "missing symbol %s: %s\n", name, dlerror());
-        exit(4);
-    }
-    return p;
-}
-
-#define CHECK(call, what)                                                  \
-    do {                                                                   \
-        if ((call) != fmi2OK) {                                            \
-            fprintf(stderr, "%s failed\n", what);                          \
-            exit(6);                                                       \
-        }                                                                  \
-    } while (0)
 
 int main(int argc, char **argv) {
     if (argc < 5) {

@@ -33,7 +33,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2FunctionTypes.h"
+#include "fmi_host.h"
 
 #define MAX_ITEMS 256
 #define MAX_LINE 4096
@@ -51,18 +51,6 @@ static OutputItem outputs[MAX_ITEMS];
 static EventItem events[MAX_ITEMS];
 static int n_reals, n_ramps, n_integers, n_booleans, n_strings, n_outputs, n_events;
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    (void)env;
-    va_list args;
-    printf("[log] %s status=%d category=%s: ", instance ? instance : "?", (int)status, category ? category : "");
-    va_start(args, message);
-    vprintf(message ? message : "", args);
-    va_end(args);
-    printf("\n");
-    fflush(stdout);
-}
-
 static char *trim(char *s) {
     while (*s == ' ' || *s == '\t') s++;
     size_t n = strlen(s);
@@ -77,24 +65,6 @@ static int full(int n, const char *what) {
     }
     return 0;
 }
-
-static void *need(void *lib, const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "missing symbol %s: %s\n", name, dlerror());
-        exit(4);
-    }
-    return p;
-}
-
-#define CHECK(call, what)                                                              \
-    do {                                                                               \
-        fmi2Status s_ = (call);                                                        \
-        if (s_ != fmi2OK) {                                                            \
-            fprintf(stderr, "%s returned status %d\n", what, (int)s_);                 \
-            exit(6);                                                                   \
-        }                                                                              \
-    } while (0)
 
 /* Asks the interpreter the FMU embeds which Python and which numpy it runs on (libpython is a dependency of the
  * FMU binary, so dlsym through the FMU's handle finds its symbols). */
