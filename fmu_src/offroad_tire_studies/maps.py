@@ -4,6 +4,14 @@ Dimensions: soil, load (N; or hub_height, m), slip_ratio (1), slip_angle (rad), 
 Each soil's grid (pass aside) is cut into chunks of ``chunk`` points in a fixed order; a chunk is one Dask task
 computed with the batch API (offroad_tire.batch), and since a point depends on nothing but its own inputs the
 dataset is the same, bit for bit, whatever the chunking, the worker count or the machine.
+
+Task size: a Dask task costs a few ms of its own (scheduler and client round trips, measured 3-5 ms on the
+loaded 2-core development machine) and one batch call about 1 ms, so a task must carry tens of ms of work for a
+worker to come close to the in-process throughput: the default chunk (``auto_chunk``) is up to 8192 points in
+the kinematic pose and 2048 in the load pose (about 50 ms each), fewer when a soil's grid is small, so that a
+soil still gives 4 tasks to spread. It depends on the grid only (not on the worker count), so a study resumes
+with any number of workers. A chunk's result is one float array and the few error messages, not one array per
+output: fewer objects for Dask to serialize per task.
 """
 
 from __future__ import annotations
@@ -28,8 +36,19 @@ COORDS = {"slip_ratio": ("1", "Wong slip ratio, < 0 braking"),
           "pass": ("1", "pass number: pass p meets the rut of passes 1 .. p-1 of the same wheel")}
 
 
+# points per task at most, per pose: about 50 ms of batch work each on the development machine
+CHUNK_POINTS = {"hub_height": 8192, "load": 2048}
+TASKS_PER_SOIL = 4  # a small grid is still cut into this many tasks, so that more than one worker has work
+FORMAT = 2  # of the saved parts: a folder from another format is a different study, never mixed
+
+
+def auto_chunk(pose: str, points_per_soil: int) -> int:
+    """Default points per task: CHUNK_POINTS[pose], fewer for a small grid (TASKS_PER_SOIL tasks), at least 16."""
+    return max(16, min(CHUNK_POINTS[pose], -(-points_per_soil // TASKS_PER_SOIL)))
+
+
 def map_spec(tire: str, soils: list[str], *, pose: str, pose_values, slip_ratios, slip_angles,
-             inflation_pressures=None, passes=(1,), chunk: int = 64) -> dict:
+             inflation_pressures=None, passes=(1,), chunk: int | None = None) -> dict:
     """What a map study is (JSON-able, saved as study.json); parameter files are named, checked and resolved."""
     if pose not in POSES:
         raise ValueError(f"pose = {pose!r}; allowed: {', '.join(POSES)}")
@@ -39,7 +58,9 @@ def map_spec(tire: str, soils: list[str], *, pose: str, pose_values, slip_ratios
     for soil in soils:
         load_soil(soil)
     p_i = [tire_set.inflation_pressure] if inflation_pressures is None else list(inflation_pressures)
-    return {"kind": "map", "tire": str(resolve("tire", tire).resolve()),
+    if chunk is None:
+        chunk = auto_chunk(pose, len(pose_values) * len(slip_ratios) * len(slip_angles) * len(p_i))
+    return {"kind": "map", "format": FORMAT, "tire": str(resolve("tire", tire).resolve()),
             "soils": [str(resolve("soil", s).resolve()) for s in soils],  # absolute: resumable from any folder
             "pose": pose, "pose_values": [float(v) for v in pose_values],
             "slip_ratio": [float(v) for v in slip_ratios], "slip_angle": [float(v) for v in slip_angles],
@@ -47,19 +68,22 @@ def map_spec(tire: str, soils: list[str], *, pose: str, pose_values, slip_ratios
 
 
 def map_chunk(tire, soil, pose: str, pose_values, slip_ratio, slip_angle, inflation_pressure, passes) -> dict:
-    """Outputs of one chunk: arrays (points, passes). Runs on a worker; the Tire and Soil sets travel with it."""
+    """One chunk on a worker (the Tire and Soil sets, about 1.4 kB, travel with it): ``values`` (outputs, points,
+    passes) in OUTPUTS order and ``errors`` {(point, pass): message} for the points that have no result."""
     model = SteadyTire(tire, soil)
     column = (slice(None), None)
-    return steady_batch(model, **{pose: pose_values[column]}, slip_ratio=slip_ratio[column],
-                        slip_angle=slip_angle[column], inflation_pressure=inflation_pressure[column],
-                        passes=np.asarray(passes)[None, :])
+    out = steady_batch(model, **{pose: pose_values[column]}, slip_ratio=slip_ratio[column],
+                       slip_angle=slip_angle[column], inflation_pressure=inflation_pressure[column],
+                       passes=np.asarray(passes)[None, :])
+    error = out["error"]
+    return {"values": np.stack([out[name] for name in OUTPUTS]).astype(float, copy=False),
+            "errors": {index: str(error[index]) for index in zip(*np.nonzero(error != ""))}}
 
 
 def _failed_chunk(args: tuple, reason: str) -> dict:
     shape = (len(args[3]), len(args[-1]))
-    out = {name: np.full(shape, np.nan) for name in OUTPUTS}
-    out["error"] = np.full(shape, f"not computed: {reason}", dtype=object)
-    return out
+    return {"values": np.full((len(OUTPUTS), *shape), np.nan),
+            "errors": {index: f"not computed: {reason}" for index in np.ndindex(shape)}}
 
 
 def _grid(spec: dict) -> list[np.ndarray]:
@@ -93,32 +117,36 @@ def dataset(spec: dict, results: dict, command_line=None) -> xr.Dataset:
     pose = spec["pose"]
     names = (pose, "slip_ratio", "slip_angle", "inflation_pressure", "pass")
     shape = tuple(len(spec[k]) for k in ("pose_values", "slip_ratio", "slip_angle", "inflation_pressure", "pass"))
-    data = {}
-    for name in list(OUTPUTS) + ["error"]:
-        per_soil = []
-        for k in range(len(spec["soils"])):
-            keys = sorted(key for key in results if key.startswith(f"soil{k:03d}-"))
-            per_soil.append(np.concatenate([results[key][name] for key in keys]).reshape(shape))
-        data[name] = np.stack(per_soil)
+    values, errors = [], []
+    for k in range(len(spec["soils"])):
+        keys = sorted(key for key in results if key.startswith(f"soil{k:03d}-"))  # chunk order: zero-padded
+        values.append(np.concatenate([results[key]["values"] for key in keys], axis=1))
+        error = np.full(values[-1].shape[1:], "", dtype=object)
+        start = 0
+        for key in keys:
+            for (i, j), text in results[key]["errors"].items():
+                error[start + i, j] = text
+            start += results[key]["values"].shape[1]
+        errors.append(error.astype(str))
+    values = np.stack(values, axis=1).reshape((len(OUTPUTS), len(spec["soils"])) + shape)
+    error = np.stack(errors).reshape((len(spec["soils"]),) + shape)
     dims = ("soil",) + names
-    ds = xr.Dataset()
-    for name, (unit, text) in OUTPUTS.items():
-        ds[name] = xr.DataArray(data[name], dims=dims, attrs={"units": unit, "long_name": text})
-    ds["error"] = xr.DataArray(data["error"].astype(str), dims=dims,
-                               attrs={"long_name": "why the point has no result ('' = computed)"})
-    ds["failed"] = xr.DataArray(data["error"].astype(str) != "", dims=dims,
-                                attrs={"long_name": "the point has no result (see error)"})
+    data = {name: (dims, values[n], {"units": unit, "long_name": text})
+            for n, (name, (unit, text)) in enumerate(OUTPUTS.items())}
+    data["error"] = (dims, error, {"long_name": "why the point has no result ('' = computed)"})
+    data["failed"] = (dims, error != "", {"long_name": "the point has no result (see error)"})
     soil_info = [provenance.property_file(Path(f).read_bytes(), f) for f in spec["soils"]]
-    ds = ds.assign_coords(soil=[i["name"] for i in soil_info])
+    coords = {"soil": ("soil", [i["name"] for i in soil_info])}
     for key in ("file", "title", "source", "sha256"):
-        ds.coords[f"soil_{key}"] = ("soil", [i[key] for i in soil_info])
+        coords[f"soil_{key}"] = ("soil", [i[key] for i in soil_info])
     unit, text = POSES[pose]
-    ds.coords[pose] = (pose, np.array(spec["pose_values"]), {"units": unit, "long_name": text})
+    coords[pose] = (pose, np.array(spec["pose_values"]), {"units": unit, "long_name": text})
     for name, (unit, text) in COORDS.items():
-        ds.coords[name] = (name, np.array(spec[name], dtype=int if name == "pass" else float),
-                           {"units": unit, "long_name": text})
+        coords[name] = (name, np.array(spec[name], dtype=int if name == "pass" else float),
+                        {"units": unit, "long_name": text})
     tire = provenance.property_file(Path(spec["tire"]).read_bytes(), spec["tire"])
-    ds.attrs = {"title": f"steady map: tire {tire['name']} on {len(soil_info)} soil(s)", "study": "map",
-                "model": "offroad_tire.SteadyTire (terramechanics, seed 000) via offroad_tire.batch",
-                **{f"tire_{k}": v for k, v in tire.items()}, **provenance.common(command_line)}
-    return ds
+    attrs = {"title": f"steady map: tire {tire['name']} on {len(soil_info)} soil(s)", "study": "map",
+             "model": "offroad_tire.SteadyTire (terramechanics, seed 000) via offroad_tire.batch",
+             "points_per_task": spec["chunk"],
+             **{f"tire_{k}": v for k, v in tire.items()}, **provenance.common(command_line)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
