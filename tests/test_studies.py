@@ -258,6 +258,48 @@ def test_the_saved_map_reopens_with_units_and_provenance(tmp_path):
     assert (out / "map_envelopes.png").stat().st_size > 10000 and (out / "map_ratios.png").stat().st_size > 10000
 
 
+def test_a_braking_run_is_saved_as_a_dataset_with_units_provenance_csv_and_figure(tmp_path, fmu_path):
+    out = tmp_path / "b"
+    argv = ["brake", "straight", "--torque", "1500", "--settle", "0.3", "--fmu", str(fmu_path), "--out", str(out)]
+    assert cli.main(argv) == 0
+    ds = store.open_study(out / "straight_braking.nc")
+    assert ds.attrs["study"] == "brake" and ds.attrs["command_line"] == "offroad-tire " + " ".join(argv)
+    assert list(ds["wheel"].values) == ["fl", "fr", "rl", "rr"] and ds["Fz"].dims == ("time", "wheel")
+    assert ds["time"].attrs["units"] == "s" and ds["Fx"].attrs["units"] == "N" and ds["speed"].attrs["units"] == "m/s"
+    assert ds.attrs["fmu_sha256"] == sweeps.provenance.sha256(Path(fmu_path).read_bytes())
+    assert "seed 000 Table 1" in ds.attrs["soil_source"] and ds.attrs["config_torque"] == 1500.0
+    # the saved summary is the saved history's: distance along the path from brake start to standstill
+    t, path_s = ds["time"].values, ds["path_s"].values
+    start, stop = ds["brake_start"].item(), ds["brake_start"].item() + ds["stopping_time"].item()
+    assert ds["stopped"].item() == 1 and ds["braking_distance"].attrs["units"] == "m"
+    assert ds["braking_distance"].item() == pytest.approx(np.interp(stop, t, path_s) - np.interp(start, t, path_s),
+                                                          abs=1e-9)
+    assert (ds["Fz"].values > 0).all() and (ds["Fx"].sel(time=slice(start + 0.2, stop)).values < 0).all()
+    lines = (out / "straight_braking.csv").read_text().splitlines()
+    assert len(lines) == 1 + ds.sizes["time"] and {"t (s)", "Fx_rl (N)", "sinkage_fr (m)"} <= set(lines[0].split(","))
+    png = out / "straight_braking.png"
+    assert png.stat().st_size > 10000
+    png.unlink()
+    assert cli.main(["plot", str(out / "straight_braking.nc")]) == 0 and png.stat().st_size > 10000  # redrawn
+
+
+def test_the_rig_saves_its_two_sweeps_as_datasets_over_commanded_slip(tmp_path, fmu_path):
+    out = tmp_path / "r"
+    assert cli.main(["rig", "--slip-ratios", "-0.3,0.3", "--at-angles", "0", "--slip-angles", "0,6", "--at-ratios",
+                     "0", "--settle-distance", "1", "--fmu", str(fmu_path), "--out", str(out)]) == 0
+    lon = store.open_study(out / f"rig_longitudinal_{SAND}.nc")
+    lat = store.open_study(out / f"rig_lateral_{SAND}.nc")
+    assert lon["Fx"].dims == ("slip_ratio", "slip_angle") and lon["Fx"].attrs["units"] == "N"
+    assert lat["slip_angle"].attrs["units"] == "rad" and lat["slip_angle"].values[1] == pytest.approx(math.radians(6))
+    fx = lon["Fx"].sel(slip_angle=0.0).values
+    assert fx[0] < 0.0 < fx[1]  # braking slip pulls back, driving slip pushes
+    assert lat["Fy"].isel(slip_ratio=0, slip_angle=1).item() < 0.0  # F_y opposes a positive slip angle
+    assert lon.attrs["rig_load_N"] == 6671.0 and (lon["Fz"].values == pytest.approx(6671.0, rel=1e-6))
+    assert lon.attrs["family"] == "longitudinal" and "fmu_sha256" in lat.attrs and lat.attrs["study"] == "rig"
+    assert (out / f"rig_lateral_{SAND}.png").stat().st_size > 10000
+    assert len((out / f"rig_longitudinal_{SAND}.csv").read_text().splitlines()) == 1 + 2
+
+
 @pytest.mark.parametrize("argv, words", [
     (["map", "--slip-ratios", "-2:1:3"], ["--slip-ratios", "-2", "[-1, 1]"]),
     (["map", "--slip-angles", "95"], ["--slip-angles", "95", "[-89, 89] deg"]),

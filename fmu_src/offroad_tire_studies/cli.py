@@ -31,6 +31,7 @@ EPILOG = {
              "  offroad-tire sweep --manoeuvre curve --speeds 10,15 --scheduler tcp://127.0.0.1:8786 --out out/c",
     "brake": "examples:\n  offroad-tire brake straight --soil dry_sand_seed000 --torque 800 --out out/straight\n"
              "  offroad-tire brake curve --soil yolo_loam_seed000 --radius 10 --out out/curve",
+    "rig": "examples:\n  offroad-tire rig --soil dry_sand_seed000 --load 6671 --out out/rig",
     "catalogue": "examples:\n  offroad-tire catalogue soils\n  offroad-tire catalogue soil dry_sand_seed000",
 }
 
@@ -135,16 +136,19 @@ def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
                    help="inflation pressures, kPa, 10-2000 (default: the tire file's value)")
     m.add_argument("--passes", type=values_in(1, 1000, "", integer=True), default="1",
                    help="pass numbers in the same rut, 1 = virgin soil (default: %(default)s)")
-    m.add_argument("--chunk", type=int, choices=range(1, 100001), metavar="1..100000", default=64,
-                   help="points per Dask task (default: %(default)s)")
+    m.add_argument("--chunk", type=int, choices=range(1, 100001), metavar="1..100000", default=None,
+                   help="points per Dask task (default: up to 8192 with --hub-heights, 2048 with --loads, fewer "
+                        "for a small grid so that each soil gives 4 tasks)")
     m.add_argument("--out", default="out/map", help="output folder (default: %(default)s)")
     add_execution(m)
     c = sub.add_parser("catalogue", help="list or show the soils and tires with units and sources",
                        epilog=EPILOG["catalogue"], formatter_class=raw)
     c.add_argument("kind", choices=("soils", "tires", "soil", "tire"))
     c.add_argument("name", nargs="?", default=None, help="show this one (catalogue name or .toml path)")
-    f = sub.add_parser("plot", help="redraw the figures of a saved study (.nc)")
-    f.add_argument("study", help="a study file written by map or sweep")
+    f = sub.add_parser("plot", help="redraw the figures of a saved study (.nc)", formatter_class=raw,
+                       epilog="examples:\n  offroad-tire plot out/map/map.nc\n"
+                              "  offroad-tire plot out/straight/straight_braking.nc --out figures")
+    f.add_argument("study", help="a study file (.nc) written by map, sweep, brake or rig")
     f.add_argument("--out", default=None, help="folder for the PNGs (default: next to the study file)")
     return top
 
@@ -169,7 +173,7 @@ def main(argv: list[str] | None = None, prog: str = "offroad-tire", alias: str |
     command_line = [alias, *argv[1:]] if alias else [prog, *argv]  # as typed, for the provenance
     argv = _join_negative_values(argv)
     if argv and argv[0] in ("brake", "rig"):
-        return forward(argv[0], argv[1:], prog)
+        return forward(argv[0], argv[1:], prog, command_line)
     p = parser(prog)
     if alias and argv:
         p._subparsers._group_actions[0].choices[argv[0]].prog = alias
@@ -195,24 +199,25 @@ def main(argv: list[str] | None = None, prog: str = "offroad-tire", alias: str |
         fail(str(exc))
 
 
-def forward(command: str, argv: list[str], prog: str) -> int:
-    """brake and rig are the example hosts' own commands (their options, checks and outputs)."""
-    from example_hosts import rig, straight_braking
+def forward(command: str, argv: list[str], prog: str, command_line: list[str]) -> int:
+    """brake and rig take the example hosts' options and checks (brake.py, rig_cmd.py save their datasets)."""
     try:
         if command == "rig":
-            rig.main(argv, prog=f"{prog} rig")
-            return 0
+            from .rig_cmd import rig_command
+            return rig_command(argv, f"{prog} rig", command_line)
         kinds = ("straight", "curve")
         if not argv or argv[0] not in kinds:
+            usage = f"usage: {prog} brake {{straight,curve}} [options]"
             if argv and argv[0] in ("-h", "--help"):
-                print(f"usage: {prog} brake {{straight,curve}} [options]   ({prog} brake straight --help)")
+                print(f"{usage}\n\none braking manoeuvre of the 4x4 on four FMU tires, saved as a dataset\n"
+                      f"  {prog} brake straight --help\n  {prog} brake curve --help\n\n" + EPILOG["brake"])
                 return 0
-            print(f"usage: {prog} brake {{straight,curve}} [options]\n{prog} brake: error: argument manoeuvre: "
-                  f"invalid choice: {argv[0] if argv else ''!r} (choose from 'straight', 'curve')", file=sys.stderr)
+            print(f"{usage}\n{prog} brake: error: argument manoeuvre: invalid choice: {argv[0] if argv else ''!r} "
+                  "(choose from 'straight', 'curve')", file=sys.stderr)
             raise SystemExit(2)
-        straight_braking.run_cli(argv[0], argv[1:], prog=f"{prog} brake {argv[0]}")
-        return 0
-    except HostError as exc:
+        from .brake import brake_command
+        return brake_command(argv[0], argv[1:], f"{prog} brake {argv[0]}", command_line)
+    except (HostError, StudyError, ValueError) as exc:
         fail(str(exc))
 
 

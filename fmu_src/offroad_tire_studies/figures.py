@@ -1,6 +1,7 @@
 """Figures drawn from a saved study file (never from the computation in memory), so any saved study can be
 redrawn: traction envelopes and DP/W, Fy/W against slip per soil for maps; braking distance against torque and
-soil for sweeps."""
+soil for sweeps; time histories of one braking run (the host's figure, example_hosts.plots); the rig's curves
+(the host's figure, example_hosts.rig)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,39 @@ def draw(path: Path | str, out: Path | str | None = None) -> list[Path]:
         return [map_envelopes(ds, out / "map_envelopes.png"), map_ratios(ds, out / "map_ratios.png")]
     if ds.attrs.get("study") == "sweep":
         return [sweep_distance(ds, out / f"braking_sweep_{ds.attrs['manoeuvre']}.png")]
-    raise ValueError(f"{path}: attribute study = {ds.attrs.get('study')!r}; expected 'map' or 'sweep'")
+    if ds.attrs.get("study") == "brake":
+        return [brake_histories(ds, out / f"{ds.attrs['manoeuvre']}_braking.png")]
+    if ds.attrs.get("study") == "rig":
+        return [rig_curves(ds, out / f"{Path(path).stem}.png")]
+    raise ValueError(f"{path}: attribute study = {ds.attrs.get('study')!r}; expected 'map', 'sweep', 'brake' or "
+                     "'rig'")
+
+
+def brake_histories(ds, path: Path) -> Path:
+    from example_hosts.plots import manoeuvre_figure
+
+    from .brake import result_from
+    manoeuvre_figure(result_from(ds), path)
+    return path
+
+
+def rig_curves(ds, path: Path) -> Path:
+    from example_hosts.rig import _figure
+
+    from .rig_cmd import rows_from
+    a = ds.attrs
+    title = (f"FMU test rig (load mode), soil {Path(a['soil_file']).stem}, F_z = {a['rig_load_N']:.0f} N, "
+             f"{a['rig_speed_m_s'] * 3.6:.0f} km/h")
+    deg = np.degrees(1.0)
+    if a["family"] == "longitudinal":
+        _figure(rows_from(ds), "slip_ratio_cmd", "slip_angle_cmd",
+                [("Fx", "F_x (kN)", 1e-3), ("Fy", "F_y (kN)", 1e-3), ("sinkage", "sinkage (cm)", 100.0)],
+                path, title, curve_label=lambda v: f"alpha = {v * deg:.0f} deg")
+    else:
+        _figure(rows_from(ds), "slip_angle_cmd", "slip_ratio_cmd",
+                [("Fy", "F_y (kN)", 1e-3), ("Mz", "M_z (N m)", 1.0), ("sinkage", "sinkage (cm)", 100.0)],
+                path, title, x_scale=deg, curve_label=lambda v: f"s = {v:+.2f}")
+    return path
 
 
 def _first(ds, pose: str):
