@@ -313,6 +313,12 @@ def test_the_rig_saves_its_two_sweeps_as_datasets_over_commanded_slip(tmp_path, 
     (["brake", "straight", "--torque", "-5"], ["--torque", "-5", "[0, 10000] N m"]),
     (["catalogue", "soil", "moon_cheese"], ["moon_cheese", "yolo_loam_seed000"]),
     (["plot"], ["study"]),
+    (["plot", "no_such_study.nc"], ["no_such_study.nc", "does not exist"]),
+    (["map", "--chunk", "0"], ["--chunk", "[1, 100000]"]),
+    (["map", "--workers", "0"], ["--workers", "[1, 256]"]),
+    (["map", "--tire", "moon_tire"], ["offroad-tire map: error", "moon_tire", TIRE]),
+    (["sweep", "--soils", "moon_cheese"], ["--soils", "moon_cheese", "dry_sand_seed000"]),
+    (["rig", "--load", "5"], ["--load", "5", "[100, 100000] N"]),
 ])
 def test_the_command_line_refuses_bad_arguments_clearly(capsys, argv, words):
     with pytest.raises(SystemExit) as exc:
@@ -320,6 +326,17 @@ def test_the_command_line_refuses_bad_arguments_clearly(capsys, argv, words):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert all(w in err for w in words), err
+    assert len(err) < 2000 and "Traceback" not in err  # one clear message, not a list of every allowed value
+
+
+def test_a_file_that_is_no_study_and_an_out_folder_that_is_a_file_are_refused(tmp_path, capsys):
+    (tmp_path / "notes.nc").write_text("not netCDF")
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["plot", str(tmp_path / "notes.nc")])
+    assert exc.value.code == 2 and "not a study file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["map", "--soils", SAND, "--loads", "3000", "--serial", "--out", str(tmp_path / "notes.nc")])
+    assert exc.value.code == 2 and "is a file, not a folder" in capsys.readouterr().err
 
 
 def test_the_console_script_works_from_any_folder(tmp_path):

@@ -24,16 +24,24 @@ from .execute import StudyError, check_scheduler
 from .provenance import REPO
 
 EPILOG = {
-    "map": "examples:\n  offroad-tire map --loads 2000:8000:4 --slip-ratios -0.8:0.8:17 --slip-angles 0,5,10 "
-           "--out out/map\n  offroad-tire map --soils wong_lete_sand --hub-heights 0.30:0.36:4 --passes 1,2,3 "
-           "--workers 2 --out out/map_passes",
-    "sweep": "examples:\n  offroad-tire sweep --manoeuvre straight --torques 100:3000:200 --out out/sweep\n"
-             "  offroad-tire sweep --manoeuvre curve --speeds 10,15 --scheduler tcp://127.0.0.1:8786 --out out/c",
+    "build": "examples:\n  offroad-tire build\n  offroad-tire build --dest /tmp/fmus",
+    "validate": "examples:\n  offroad-tire validate\n  offroad-tire validate --fmu /tmp/fmus/OffroadTire.fmu",
     "brake": "examples:\n  offroad-tire brake straight --soil dry_sand_seed000 --torque 800 --out out/straight\n"
              "  offroad-tire brake curve --soil yolo_loam_seed000 --radius 10 --out out/curve",
     "rig": "examples:\n  offroad-tire rig --soil dry_sand_seed000 --load 6671 --out out/rig",
+    "sweep": "examples:\n  offroad-tire sweep --manoeuvre straight --torques 100:3000:200 --out out/sweep\n"
+             "  offroad-tire sweep --manoeuvre curve --speeds 10,15 --scheduler tcp://127.0.0.1:8786 --out out/c",
+    "map": "examples:\n  offroad-tire map --loads 2000:8000:4 --slip-ratios -0.8:0.8:17 --slip-angles 0,5,10 "
+           "--out out/map\n  offroad-tire map --soils wong_lete_sand --hub-heights 0.30:0.36:4 --passes 1,2,3 "
+           "--workers 2 --out out/map_passes",
     "catalogue": "examples:\n  offroad-tire catalogue soils\n  offroad-tire catalogue soil dry_sand_seed000",
+    "plot": "examples:\n  offroad-tire plot out/map/map.nc\n"
+            "  offroad-tire plot out/straight/straight_braking.nc --out figures",
 }
+TOP_EPILOG = ("examples (offroad-tire COMMAND --help for each command's options and more examples):\n"
+              + "\n".join(text.split("\n")[1] for text in EPILOG.values())
+              + "\n\nEach study writes a netCDF dataset (units, provenance), a CSV and figures to its --out folder;"
+                "\nmap and sweep run on Dask (docs/studies.md).")
 
 
 def torques(text: str) -> list[float]:
@@ -67,6 +75,21 @@ def values_in(low: float, high: float, unit: str, scale: float = 1.0, integer: b
     return convert
 
 
+def whole(low: int, high: int):
+    """argparse type: a whole number in [low, high] (the error names the range, not every allowed value)."""
+
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{text} is outside the allowed range [{low}, {high}]")
+        return value
+
+    return convert
+
+
 def scheduler_address(text: str) -> str:
     try:
         return check_scheduler(text)
@@ -76,7 +99,7 @@ def scheduler_address(text: str) -> str:
 
 def add_execution(p: argparse.ArgumentParser) -> None:
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", "--jobs", type=int, choices=range(1, 257), metavar="1..256", default=None,
+    where.add_argument("--workers", "--jobs", type=whole(1, 256), metavar="1..256", default=None,
                        help="worker processes of the LocalCluster (default: the number of cores)")
     where.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:PORT",
                        help="run on an existing Dask cluster (started with `dask scheduler` / `dask worker`)")
@@ -88,21 +111,26 @@ def add_execution(p: argparse.ArgumentParser) -> None:
 
 
 def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0],
-                                  formatter_class=argparse.RawDescriptionHelpFormatter,
-                                  epilog="\n\n".join(EPILOG.values()))
-    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     raw = argparse.RawDescriptionHelpFormatter
-    b = sub.add_parser("build", help="build dist/OffroadTire.fmu from the sources")
+    top = argparse.ArgumentParser(prog=prog, formatter_class=raw, epilog=TOP_EPILOG,
+                                  description="Studies with the off-road tire model: braking runs, the test rig, "
+                                              "steady traction maps and manoeuvre sweeps, the parameter catalogue.")
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, text: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, description=text[:1].upper() + text[1:] + ".", epilog=EPILOG[name],
+                              formatter_class=raw)
+
+    b = command("build", "build dist/OffroadTire.fmu from the sources")
     b.add_argument("--dest", default=None, help="output folder (default: dist)")
-    v = sub.add_parser("validate", help="fmpy.validate the FMU (no messages = valid)")
+    v = command("validate", "fmpy.validate the FMU (no messages = valid)")
     v.add_argument("--fmu", default=None, help="FMU (default: dist/OffroadTire.fmu, built if missing)")
     for name, text in (("brake", "one braking manoeuvre of the 4x4 on four FMU tires"),
                        ("rig", "single-wheel test rig through the FMU (load mode, slip sweeps)")):
         sub.add_parser(name, help=text)  # never parsed here: forward() hands the options to the host
-    s = sub.add_parser("sweep", help="braking distance over soil x speed x brake torque (Dask)",
-                       epilog=EPILOG["sweep"], formatter_class=raw)
-    s.add_argument("--manoeuvre", choices=("straight", "curve"), default="straight")
+    s = command("sweep", "braking distance over soil x speed x brake torque, one FMU run per point (Dask)")
+    s.add_argument("--manoeuvre", choices=("straight", "curve"), default="straight",
+                   help="straight-line braking or braking on a circle (default: %(default)s)")
     s.add_argument("--soils", default="dry_sand_seed000,yolo_loam_seed000,wong_heavy_clay_25",
                    help="comma-separated FMU catalogue names or .toml paths (default: %(default)s)")
     s.add_argument("--torques", type=torques, default="100:3000:200",
@@ -118,9 +146,11 @@ def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
     for action in s._actions:
         if action.dest == "soil":
             action.help = argparse.SUPPRESS
-    m = sub.add_parser("map", help="steady traction / mobility map: soils x load x slip x slip angle (Dask)",
-                       epilog=EPILOG["map"], formatter_class=raw)
-    m.add_argument("--tire", default="contitrac_suv_p265_70r17", help="tire: catalogue name or .toml path")
+        if action.dest == "out":
+            action.help = "output folder for the .nc, .csv, .png and the resumable parts (default: out/sweep)"
+    m = command("map", "steady traction / mobility map: soils x load x slip x slip angle, batch API (Dask)")
+    m.add_argument("--tire", default="contitrac_suv_p265_70r17",
+                   help="tire: catalogue name or .toml path (default: %(default)s)")
     m.add_argument("--soils", default="dry_sand_seed000,yolo_loam_seed000",
                    help="comma-separated soils: catalogue names or .toml paths (default: %(default)s)")
     pose = m.add_mutually_exclusive_group()
@@ -136,18 +166,17 @@ def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
                    help="inflation pressures, kPa, 10-2000 (default: the tire file's value)")
     m.add_argument("--passes", type=values_in(1, 1000, "", integer=True), default="1",
                    help="pass numbers in the same rut, 1 = virgin soil (default: %(default)s)")
-    m.add_argument("--chunk", type=int, choices=range(1, 100001), metavar="1..100000", default=None,
+    m.add_argument("--chunk", type=whole(1, 100000), metavar="1..100000", default=None,
                    help="points per Dask task (default: up to 8192 with --hub-heights, 2048 with --loads, fewer "
                         "for a small grid so that each soil gives 4 tasks)")
-    m.add_argument("--out", default="out/map", help="output folder (default: %(default)s)")
+    m.add_argument("--out", default="out/map",
+                   help="output folder for the .nc, .csv, .png and the resumable parts (default: %(default)s)")
     add_execution(m)
-    c = sub.add_parser("catalogue", help="list or show the soils and tires with units and sources",
-                       epilog=EPILOG["catalogue"], formatter_class=raw)
-    c.add_argument("kind", choices=("soils", "tires", "soil", "tire"))
+    c = command("catalogue", "list or show the soils and tires with units and sources")
+    c.add_argument("kind", choices=("soils", "tires", "soil", "tire"),
+                   help="soils / tires: list them; soil / tire NAME: show one")
     c.add_argument("name", nargs="?", default=None, help="show this one (catalogue name or .toml path)")
-    f = sub.add_parser("plot", help="redraw the figures of a saved study (.nc)", formatter_class=raw,
-                       epilog="examples:\n  offroad-tire plot out/map/map.nc\n"
-                              "  offroad-tire plot out/straight/straight_braking.nc --out figures")
+    f = command("plot", "redraw the figures of a saved study (.nc)")
     f.add_argument("study", help="a study file (.nc) written by map, sweep, brake or rig")
     f.add_argument("--out", default=None, help="folder for the PNGs (default: next to the study file)")
     return top
@@ -188,15 +217,20 @@ def main(argv: list[str] | None = None, prog: str = "offroad-tire", alias: str |
             return show(args.kind, args.name)
         if args.command == "plot":
             from .figures import draw
+            if not Path(args.study).is_file():
+                fail(f"plot: study file {args.study!r} does not exist")
             for path in draw(args.study, args.out):
                 print(f"wrote {path}")
             return 0
         from .commands import map_command, sweep_command
+        command = p._subparsers._group_actions[0].choices[args.command]  # its errors show its own usage
         if args.command == "map":
-            return map_command(args, p, command_line)
-        return sweep_command(args, p, command_line)
+            return map_command(args, command, command_line)
+        return sweep_command(args, command, command_line)
     except (HostError, StudyError, ValueError) as exc:
         fail(str(exc))
+    except OSError as exc:  # an output folder that is a file, a disk that is full, ...
+        fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
 
 
 def forward(command: str, argv: list[str], prog: str, command_line: list[str]) -> int:
@@ -219,6 +253,8 @@ def forward(command: str, argv: list[str], prog: str, command_line: list[str]) -
         return brake_command(argv[0], argv[1:], f"{prog} brake {argv[0]}", command_line)
     except (HostError, StudyError, ValueError) as exc:
         fail(str(exc))
+    except OSError as exc:
+        fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
 
 
 def build(dest: str | None) -> int:

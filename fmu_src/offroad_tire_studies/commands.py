@@ -5,11 +5,16 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from example_hosts.cli import check_soil, check_vehicle
+from example_hosts.cli import check_soil, check_vehicle, soil_catalogue
 from example_hosts.fmu import ModelDescription, ensure_fmu
 from example_hosts.vehicle import DEFAULT_VEHICLE
 
 from . import execute, figures, store
+
+
+def _check_out(p, out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        p.error(f"argument --out: {out} is a file, not a folder")
 
 
 def _client(args):
@@ -47,6 +52,7 @@ def map_command(args, p, command_line) -> int:
     except ValueError as exc:
         p.error(str(exc))
     out = Path(args.out)
+    _check_out(p, out)
     client = _client(args)
     try:
         ds, counts = run_map(spec, out, client, fresh=args.fresh, command_line=command_line)
@@ -61,9 +67,16 @@ def sweep_command(args, p, command_line) -> int:
     from .sweeps import run_sweep, sweep_spec
 
     fmu = ensure_fmu(args.fmu)
-    soils = [check_soil(p, fmu, s.strip()) for s in args.soils.split(",") if s.strip()]
+    soils = [s.strip() for s in args.soils.split(",") if s.strip()]
     if not soils:
         p.error("argument --soils: no soil given")
+    for soil in soils:
+        if soil.endswith(".toml") and not Path(soil).is_file():
+            p.error(f"argument --soils: file {soil!r} does not exist")
+        if not soil.endswith(".toml") and soil not in soil_catalogue(fmu):
+            p.error(f"argument --soils: {soil!r} is not in the FMU's soil catalogue; allowed: "
+                    f"{', '.join(soil_catalogue(fmu))} (or a path to a soil .toml file)")
+    soils = [check_soil(p, fmu, soil) for soil in soils]  # a .toml path: checked, made absolute
     check_vehicle(p, args.vehicle)
     check = ModelDescription(fmu)
     try:  # a missing `model` parameter is refused before any run
@@ -75,6 +88,7 @@ def sweep_command(args, p, command_line) -> int:
                              vehicle=Path(args.vehicle or DEFAULT_VEHICLE), ramp=args.ramp, dt=args.dt,
                              t_max=args.t_max, model=args.model, settle=args.settle)
     out = Path(args.out)
+    _check_out(p, out)
     client = _client(args)
     try:
         ds, counts = run_sweep(spec, files, out, client, fresh=args.fresh, command_line=command_line)

@@ -20,7 +20,11 @@ CONVENTION = "ISO wheel frame (x fwd, y left, z up), forces on the wheel; Wong s
 
 def draw(path: Path | str, out: Path | str | None = None) -> list[Path]:
     """All figures of the study saved at ``path``, as PNG next to it (or in ``out``)."""
-    ds = open_study(path)
+    try:
+        ds = open_study(path)
+    except (ValueError, TypeError, OSError) as exc:  # not netCDF, truncated, unreadable
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path}: not a study file written by offroad-tire (netCDF3): {first}") from None
     out = Path(out) if out else Path(path).parent
     out.mkdir(parents=True, exist_ok=True)
     if ds.attrs.get("study") == "map":

@@ -5,6 +5,7 @@ Everything is plain strings, so it fits netCDF attributes and coordinate variabl
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import subprocess
 import sys
@@ -49,6 +50,7 @@ def fmu_build(fmu: Path) -> dict[str, str]:
             "fmu_generation_tool": root.get("generationTool", "")}
 
 
+@functools.cache  # the installed versions do not change while a process runs
 def versions() -> str:
     found = []
     for name in PACKAGES:
