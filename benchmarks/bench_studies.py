@@ -3,15 +3,17 @@
 
     python benchmarks/bench_studies.py [--points 4000] [--runs 4] [--repeat 3]
 
-Baselines measured in the same run: the single-point API in a plain loop (what the batch API is built on) and
-the batch API in this process without Dask. Each figure is the median of ``--repeat`` runs; the cluster start is
-not timed (a study pays it once). The issue's target is 1e5 steady points per second per core.
+Baselines measured in the same run: the single-point API in a plain loop (what the batch API is built on), the
+batch API in this process on the whole grid in one call, and the map study in this process without Dask
+(``--serial``: the same chunks, saved parts and dataset as on a cluster, so the difference to the 1-worker row is
+what Dask costs). Each figure is the median of ``--repeat`` runs; the cluster start is not timed (a study pays it
+once). The map studies use the default chunk (maps.auto_chunk) unless ``--chunk`` is given. The issue's target is
+1e5 steady points per second per core. The load-pose grid is a tenth of ``--points``.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import sys
@@ -32,13 +34,22 @@ from offroad_tire_studies import execute, maps, sweeps  # noqa: E402
 TIRE, SOIL = "contitrac_suv_p265_70r17", "dry_sand_seed000"
 
 
-def median_time(fn, repeat: int) -> float:
+def median_time(fn, repeat: int, clock=time.perf_counter) -> float:
+    """Median seconds of ``repeat`` calls; ``clock=time.process_time``: CPU seconds of this process (the per-core
+    cost even while other jobs load the machine)."""
     samples = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        samples.append(time.perf_counter() - t0)
+        samples.append(clock() - t0)
     return statistics.median(samples)
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process (run on each worker: the per-core cost, whatever else loads the machine)."""
+    import resource
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    return use.ru_utime + use.ru_stime
 
 
 def grid(points: int, pose: str):
@@ -69,10 +80,22 @@ def steady(args) -> None:
             steady_batch(model, **{pose: values[:, None, None]}, slip_ratio=slips[:, None], slip_angle=angles)
 
         t_single, t_batch = median_time(single, args.repeat), median_time(batch, args.repeat)
+        cpu_batch = median_time(batch, args.repeat, time.process_time)
         print(f"  {pose:10s} pose, {n:6d} points: single-point loop {n / t_single:9,.0f} points/s (baseline); "
-              f"batch API in process {n / t_batch:9,.0f} points/s ({t_single / t_batch:.2f} x baseline)")
+              f"batch API in process {n / t_batch:9,.0f} points/s ({t_single / t_batch:.2f} x baseline), "
+              f"{n / cpu_batch:9,.0f} points per CPU second")
         spec = maps.map_spec(TIRE, [SOIL], pose=pose, pose_values=values, slip_ratios=slips, slip_angles=angles,
-                             chunk=max(1, n // 16))
+                             chunk=args.chunk)
+
+        def serial():
+            with tempfile.TemporaryDirectory() as out:
+                maps.run_map(spec, out)
+
+        t = median_time(serial, args.repeat)
+        print(f"  {pose:10s} pose, {n:6d} points, map study in process: {n / t:9,.0f} points/s "
+              f"({n // spec['chunk'] + (n % spec['chunk'] > 0)} tasks of <= {spec['chunk']} points; "
+              f"{t_batch / t:.2f} x the batch API)")
+        per_core = {}
         for workers in (1, 2):
             client = execute.open_client(workers=workers)
             try:
@@ -81,11 +104,18 @@ def steady(args) -> None:
                         maps.run_map(spec, out, client)
 
                 on_cluster()  # warm the workers (imports)
+                cpu0 = sum(client.run(cpu_seconds).values())
                 t = median_time(on_cluster, args.repeat)
+                cpu = (sum(client.run(cpu_seconds).values()) - cpu0) / args.repeat
             finally:
                 execute.close_client(client)
+            per_core[workers] = n / t / workers
             print(f"  {pose:10s} pose, {n:6d} points on {workers} worker(s): {n / t:9,.0f} points/s, "
-                  f"{n / t / workers:9,.0f} points/s per core (target 100,000)")
+                  f"{n / t / workers:9,.0f} points/s per core (target 100,000; {t_batch / (t * workers):.2f} x "
+                  f"the batch API per core); {n / cpu:9,.0f} points per worker CPU second "
+                  f"({cpu_batch / cpu:.2f} x the batch API's)")
+        print(f"  {pose:10s} pose: 2 workers / 1 worker: {2 * per_core[2] / per_core[1]:.2f} x "
+              f"(cores on this machine: {os.cpu_count()})")
 
 
 def manoeuvres(args) -> None:
@@ -119,11 +149,14 @@ def main():
     parser.add_argument("--points", type=int, default=4000, help="steady points of the height-pose grid")
     parser.add_argument("--runs", type=int, default=4, help="manoeuvre runs per sweep")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--chunk", type=int, default=None, help="points per map task (default: maps.auto_chunk)")
+    parser.add_argument("--steady-only", action="store_true", help="skip the manoeuvre runs")
     args = parser.parse_args()
-    if args.points < 100 or args.runs < 1 or args.repeat < 1:
-        parser.error("--points >= 100, --runs >= 1, --repeat >= 1")
+    if args.points < 1000 or args.runs < 1 or args.repeat < 1 or (args.chunk is not None and args.chunk < 1):
+        parser.error("--points >= 1000, --runs >= 1, --repeat >= 1, --chunk >= 1")
     steady(args)
-    manoeuvres(args)
+    if not args.steady_only:
+        manoeuvres(args)
 
 
 if __name__ == "__main__":

@@ -30,16 +30,21 @@ def parser(kind: str = "straight", prog: str | None = None) -> argparse.Argument
     return p
 
 
-def run_cli(kind: str, argv=None, prog: str | None = None) -> manoeuvres.Result:
-    p = parser(kind, prog)
-    args = p.parse_args(argv)
+def manoeuvre(kind: str, args, p: argparse.ArgumentParser) -> manoeuvres.Manoeuvre:
+    """The run the parsed options ask for, the FMU, soil and vehicle checked (also used by ``offroad-tire brake``)."""
     fmu = ensure_fmu(args.fmu)
     soil = check_soil(p, fmu, args.soil)
     check_vehicle(p, args.vehicle)
-    m = manoeuvres.Manoeuvre(kind=kind, soil=soil, torque=args.torque, ramp=args.ramp, speed=args.speed / 3.6,
-                             dt=args.dt, settle=args.settle, t_max=args.t_max, model=args.model, fmu=str(fmu),
-                             **({"radius": args.radius} if kind == "curve" else {}),
-                             **({"vehicle": args.vehicle} if args.vehicle else {}))
+    return manoeuvres.Manoeuvre(kind=kind, soil=soil, torque=args.torque, ramp=args.ramp, speed=args.speed / 3.6,
+                                dt=args.dt, settle=args.settle, t_max=args.t_max, model=args.model, fmu=str(fmu),
+                                **({"radius": args.radius} if kind == "curve" else {}),
+                                **({"vehicle": args.vehicle} if args.vehicle else {}))
+
+
+def run_cli(kind: str, argv=None, prog: str | None = None) -> manoeuvres.Result:
+    p = parser(kind, prog)
+    args = p.parse_args(argv)
+    m = manoeuvre(kind, args, p)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     result = manoeuvres.run(m)

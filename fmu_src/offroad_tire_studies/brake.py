@@ -17,9 +17,7 @@ import numpy as np
 import xarray as xr
 
 from example_hosts import manoeuvres, straight_braking
-from example_hosts.cli import check_soil, check_vehicle
-from example_hosts.fmu import ensure_fmu
-from example_hosts.vehicle import DEFAULT_VEHICLE, WHEELS
+from example_hosts.vehicle import WHEELS
 
 from . import provenance, store
 
@@ -113,13 +111,8 @@ def brake_command(kind: str, argv: list[str], prog: str, command_line) -> int:
     p.add_argument("--csv", action=argparse.BooleanOptionalAction, default=True,
                    help="also write the flat CSV table (default: yes)")
     args = p.parse_args(argv)
-    fmu = ensure_fmu(args.fmu)
-    soil = check_soil(p, fmu, args.soil)
-    check_vehicle(p, args.vehicle)
-    m = manoeuvres.Manoeuvre(kind=kind, soil=soil, torque=args.torque, ramp=args.ramp, speed=args.speed / 3.6,
-                             dt=args.dt, settle=args.settle, t_max=args.t_max, model=args.model, fmu=str(fmu),
-                             vehicle=str(Path(args.vehicle or DEFAULT_VEHICLE).resolve()),
-                             **({"radius": args.radius} if kind == "curve" else {}))
+    m = straight_braking.manoeuvre(kind, args, p)
+    fmu = Path(m.fmu)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"{kind} braking on {args.soil}, {args.torque:g} N m per wheel: running four FMU tires at "
