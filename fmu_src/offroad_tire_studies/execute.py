@@ -57,7 +57,7 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Cli
     n = workers or os.cpu_count() or 1
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
+                               dashboard_address=":0")  # a free port: no clash warning beside another cluster
     return Client(cluster)
 
 
