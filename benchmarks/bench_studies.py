@@ -124,7 +124,7 @@ def manoeuvres(args) -> None:
 
     fmu = ensure_fmu()
     torques = list(np.linspace(600.0, 1800.0, args.runs))
-    spec, files = sweeps.sweep_spec("straight", [SOIL], torques, [15 / 3.6], fmu=fmu, vehicle=DEFAULT_VEHICLE,
+    spec, files = sweeps.sweep_spec("straight", [SOIL], torques, [15 / 3.6], fmu=fmu, vehicles=[DEFAULT_VEHICLE],
                                     ramp=0.2, dt=1e-3, t_max=10.0, model="terramechanics", settle=0.5)
     print(f"manoeuvre runs: straight braking, {args.runs} runs of 4 FMU tires at 1 ms (median of {args.repeat}):")
     rates = {}

@@ -215,7 +215,7 @@ def test_tasks_of_a_worker_that_dies_twice_are_reported_failed_with_the_reason(l
 # --- sweeps through the FMU -------------------------------------------------------------------------------------
 def test_a_worker_killed_during_a_sweep_loses_no_point(local_client, tmp_path, fmu_path):
     spec, files = sweeps.sweep_spec("straight", [SAND], [600.0, 900.0, 1200.0, 1500.0], [15 / 3.6], fmu=fmu_path,
-                                    vehicle=DEFAULT_VEHICLE, ramp=0.2, dt=2e-3, t_max=10.0,
+                                    vehicles=[DEFAULT_VEHICLE], ramp=0.2, dt=2e-3, t_max=10.0,
                                     model="terramechanics", settle=0.5)
     local_client.wait_for_workers(2, timeout=60)  # an earlier test may have had a worker restarted
     killed = []
@@ -236,6 +236,25 @@ def test_a_worker_killed_during_a_sweep_loses_no_point(local_client, tmp_path, f
     d = ds["braking_distance"].values.ravel()
     assert (np.diff(d) < 0).all()  # more brake torque, shorter braking distance
     local_client.wait_for_workers(2, timeout=60)  # the nanny restarted the killed worker
+
+
+def test_a_sweep_over_two_vehicles_brakes_the_heavier_one_longer(tmp_path, fmu_path):
+    heavy = tmp_path / "suv_4x4_heavy.toml"
+    text = Path(DEFAULT_VEHICLE).read_text()
+    assert "mass          = 2100.0" in text
+    heavy.write_text(text.replace("mass          = 2100.0", "mass          = 2600.0"))
+    spec, files = sweeps.sweep_spec("straight", [SAND], [600.0], [15 / 3.6], fmu=fmu_path,
+                                    vehicles=[DEFAULT_VEHICLE, heavy], ramp=0.2, dt=2e-3, t_max=10.0,
+                                    model="terramechanics", settle=0.5)
+    ds, counts = sweeps.run_sweep(spec, files, tmp_path / "sweep")  # in process: two runs
+    assert counts["computed"] == 2 and ds["braking_distance"].dims == ("vehicle", "soil", "speed", "torque")
+    assert list(ds["vehicle"].values) == ["suv_4x4", "suv_4x4_heavy"]  # same name inside: the file names
+    assert ds["vehicle_sha256"].values[1] == sweeps.provenance.sha256(heavy.read_bytes())
+    light, heavier = ds["braking_distance"].values.ravel()
+    assert heavier > light > 0.0  # the same brake torque stops 500 kg more later
+    store.save(ds, tmp_path / "sweep.nc")
+    table = store.write_csv(ds, tmp_path / "sweep.csv", ("vehicle", "soil", "torque")).read_text().splitlines()
+    assert table[0].startswith("vehicle,soil,torque (N m),speed (m/s),braking_distance (m)") and len(table) == 3
 
 
 # --- saved datasets and the command line ------------------------------------------------------------------------

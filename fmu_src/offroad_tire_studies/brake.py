@@ -65,7 +65,7 @@ def dataset(result: manoeuvres.Result, fmu: Path, command_line=None) -> xr.Datas
              "wheels_locked": " ".join(s["wheels_locked"]),
              **{f"config_{k}": "default" if v is None else v for k, v in c.items() if k not in ("fmu", "vehicle")},
              **{f"soil_{k}": v for k, v in soil.items()},
-             "vehicle_file": str(vehicle), "vehicle_sha256": provenance.sha256(vehicle.read_bytes()),
+             **{f"vehicle_{k}": v for k, v in provenance.property_file(vehicle.read_bytes(), str(vehicle)).items()},
              **provenance.fmu_build(Path(fmu)), **provenance.common(command_line)}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 

@@ -30,6 +30,7 @@ EPILOG = {
              "  offroad-tire brake curve --soil yolo_loam_seed000 --radius 10 --out out/curve",
     "rig": "examples:\n  offroad-tire rig --soil dry_sand_seed000 --load 6671 --out out/rig",
     "sweep": "examples:\n  offroad-tire sweep --manoeuvre straight --torques 100:3000:200 --out out/sweep\n"
+             "  offroad-tire sweep --vehicles suv.toml,suv_loaded.toml --soils dry_sand_seed000 --out out/load\n"
              "  offroad-tire sweep --manoeuvre curve --speeds 10,15 --scheduler tcp://127.0.0.1:8786 --out out/c",
     "map": "examples:\n  offroad-tire map --loads 2000:8000:4 --slip-ratios -0.8:0.8:17 --slip-angles 0,5,10 "
            "--out out/map\n  offroad-tire map --soils wong_lete_sand --hub-heights 0.30:0.36:4 --passes 1,2,3 "
@@ -128,7 +129,8 @@ def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
     for name, text in (("brake", "one braking manoeuvre of the 4x4 on four FMU tires"),
                        ("rig", "single-wheel test rig through the FMU (load mode, slip sweeps)")):
         sub.add_parser(name, help=text)  # never parsed here: forward() hands the options to the host
-    s = command("sweep", "braking distance over soil x speed x brake torque, one FMU run per point (Dask)")
+    s = command("sweep", "braking distance over vehicle x soil x speed x brake torque, one FMU run per point "
+                         "(Dask)")
     s.add_argument("--manoeuvre", choices=("straight", "curve"), default="straight",
                    help="straight-line braking or braking on a circle (default: %(default)s)")
     s.add_argument("--soils", default="dry_sand_seed000,yolo_loam_seed000,wong_heavy_clay_25",
@@ -139,12 +141,15 @@ def parser(prog: str = "offroad-tire") -> argparse.ArgumentParser:
                    help="cruise speeds, km/h, 1-60: 'start:stop:count' or a comma list (default: --speed)")
     s.add_argument("--settle", type=bounded(0.2, 60.0, "s"), default=None,
                    help="time at cruise speed before braking, s (default: 1 straight, 4 curve)")
+    s.add_argument("--vehicles", default=None,
+                   help="comma-separated vehicle .toml files, one point of the vehicle dimension each (default: "
+                        "example_hosts/data/suv_4x4.toml)")
     s.add_argument("--figure", default=None, help="also save the braking-distance PNG here")
     add_common(s, "out/sweep")
     add_execution(s)
     s.set_defaults(soil=None)
     for action in s._actions:
-        if action.dest == "soil":
+        if action.dest in ("soil", "vehicle"):  # --soils and --vehicles are the sweep's (--vehicle still works)
             action.help = argparse.SUPPRESS
         if action.dest == "out":
             action.help = "output folder for the .nc, .csv, .png and the resumable parts (default: out/sweep)"

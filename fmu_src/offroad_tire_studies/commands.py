@@ -5,9 +5,9 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from example_hosts.cli import check_soil, check_vehicle, soil_catalogue
+from example_hosts.cli import check_soil, soil_catalogue
 from example_hosts.fmu import ModelDescription, ensure_fmu
-from example_hosts.vehicle import DEFAULT_VEHICLE
+from example_hosts.vehicle import DEFAULT_VEHICLE, load_vehicle
 
 from . import execute, figures, store
 
@@ -77,7 +77,14 @@ def sweep_command(args, p, command_line) -> int:
             p.error(f"argument --soils: {soil!r} is not in the FMU's soil catalogue; allowed: "
                     f"{', '.join(soil_catalogue(fmu))} (or a path to a soil .toml file)")
     soils = [check_soil(p, fmu, soil) for soil in soils]  # a .toml path: checked, made absolute
-    check_vehicle(p, args.vehicle)
+    vehicles = [v.strip() for v in (args.vehicles or args.vehicle or str(DEFAULT_VEHICLE)).split(",") if v.strip()]
+    if not vehicles:
+        p.error("argument --vehicles: no vehicle given")
+    for vehicle in vehicles:
+        try:
+            load_vehicle(vehicle)
+        except ValueError as exc:
+            p.error(f"argument --vehicles: {exc}")
     check = ModelDescription(fmu)
     try:  # a missing `model` parameter is refused before any run
         check.model_parameters(args.model)
@@ -85,7 +92,7 @@ def sweep_command(args, p, command_line) -> int:
         check.cleanup()
     speeds = [v / 3.6 for v in (args.speeds or [args.speed])]
     spec, files = sweep_spec(args.manoeuvre, soils, args.torques, speeds, fmu=fmu,
-                             vehicle=Path(args.vehicle or DEFAULT_VEHICLE), ramp=args.ramp, dt=args.dt,
+                             vehicles=vehicles, ramp=args.ramp, dt=args.dt,
                              t_max=args.t_max, model=args.model, settle=args.settle)
     out = Path(args.out)
     _check_out(p, out)
@@ -96,7 +103,7 @@ def sweep_command(args, p, command_line) -> int:
         if client is not None:
             execute.close_client(client)
     stem = f"braking_sweep_{args.manoeuvre}"
-    _finish(ds, counts, out, stem, args.csv, ("soil", "torque"))
+    _finish(ds, counts, out, stem, args.csv, ("vehicle", "soil", "torque"))
     if args.figure:
         Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(out / f"{stem}.png", args.figure)

@@ -140,20 +140,23 @@ def map_ratios(ds, path: Path) -> Path:
 
 
 def sweep_distance(ds, path: Path) -> Path:
-    """Braking distance, stopping time and locked share against brake torque, one line per soil and speed."""
+    """Braking distance, stopping time and locked share against brake torque, one line per vehicle, soil and
+    speed."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     keys = (("braking_distance", "braking distance (m)" + (" along the path" if ds.attrs["manoeuvre"] == "curve"
                                                           else "")),
             ("stopping_time", "stopping time (s)"),
             ("locked_time_fraction", "share of the braking time a wheel is locked (mean of 4)"))
     k = 0
-    for soil in ds.soil.values:
-        for speed in ds.speed.values:
-            one = ds.sel(soil=soil, speed=speed)
-            label = f"{soil}" + (f", {speed * 3.6:.0f} km/h" if ds.sizes["speed"] > 1 else "")
-            for ax, (key, _) in zip(axes, keys):
-                ax.plot(one.torque, one[key], "o-", ms=4, color=f"C{k % 10}", label=label)
-            k += 1
+    for vehicle in ds.vehicle.values:
+        for soil in ds.soil.values:
+            for speed in ds.speed.values:
+                one = ds.sel(vehicle=vehicle, soil=soil, speed=speed)
+                label = (f"{vehicle}, " if ds.sizes["vehicle"] > 1 else "") + f"{soil}" + (
+                    f", {speed * 3.6:.0f} km/h" if ds.sizes["speed"] > 1 else "")
+                for ax, (key, _) in zip(axes, keys):
+                    ax.plot(one.torque, one[key], "o-", ms=4, color=f"C{k % 10}", label=label)
+                k += 1
     for ax, (_, label) in zip(axes, keys):
         ax.set_xlabel("brake torque per wheel (N m)")
         ax.set_ylabel(label)

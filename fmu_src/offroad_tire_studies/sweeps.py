@@ -1,6 +1,7 @@
-"""Manoeuvre sweeps through the FMU: braking distance over soil x speed x brake torque, one Dask task per run.
+"""Manoeuvre sweeps through the FMU: braking distance over vehicle x soil x speed x brake torque, one Dask task per
+run.
 
-The FMU (and the vehicle file, and any soil file given as a path) travels to the workers inside a worker plugin:
+The FMU (and the vehicle files, and any soil file given as a path) travels to the workers inside a worker plugin:
 each worker writes the files to its own local directory once and extracts the FMU once (one ModelDescription per
 worker process, reused by every run it gets), so no shared file system is assumed. Like example_hosts, this
 module drives only the FMU and never imports the physics package.
@@ -87,11 +88,15 @@ def _failed(args: tuple, reason: str) -> dict:
     return {**{key: np.nan for key in OUTPUTS}, "error": f"not computed: {reason}"}
 
 
-def sweep_spec(kind: str, soils: list[str], torques, speeds, *, fmu: Path, vehicle: Path, ramp: float, dt: float,
+def sweep_spec(kind: str, soils: list[str], torques, speeds, *, fmu: Path, vehicles, ramp: float, dt: float,
                t_max: float, model: str, settle: float | None = None) -> tuple[dict, dict[str, bytes]]:
-    """The study (JSON-able) and the files to ship; soils are FMU catalogue names or paths to .toml files."""
-    fmu, vehicle = Path(fmu).resolve(), Path(vehicle).resolve()  # absolute: resumable from any folder
-    files = {"OffroadTire.fmu": fmu.read_bytes(), "vehicle.toml": vehicle.read_bytes()}
+    """The study (JSON-able) and the files to ship; soils are FMU catalogue names or paths to .toml files,
+    ``vehicles`` paths to vehicle .toml files (one point of the vehicle dimension each)."""
+    fmu = Path(fmu).resolve()  # absolute: resumable from any folder
+    vehicles = [Path(v).resolve() for v in vehicles]
+    files = {"OffroadTire.fmu": fmu.read_bytes()}
+    for v, vehicle in enumerate(vehicles):
+        files[f"vehicle_{v}.toml"] = vehicle.read_bytes()
     soil_keys = []
     for soil in soils:
         if soil.endswith(".toml"):
@@ -101,21 +106,22 @@ def sweep_spec(kind: str, soils: list[str], torques, speeds, *, fmu: Path, vehic
             soil_keys.append(soil)
     spec = {"kind": "sweep", "manoeuvre": kind, "soils": list(soils), "soil_keys": soil_keys,
             "torque": [float(t) for t in torques], "speed": [float(v) for v in speeds], "ramp": ramp, "dt": dt,
-            "t_max": t_max, "settle": settle, "model": model, "vehicle": str(vehicle),
+            "t_max": t_max, "settle": settle, "model": model, "vehicles": [str(v) for v in vehicles],
             "fmu": str(fmu), "fmu_sha256": provenance.sha256(files["OffroadTire.fmu"]),
-            "vehicle_sha256": provenance.sha256(files["vehicle.toml"])}
+            "vehicle_sha256": [provenance.sha256(files[f"vehicle_{v}.toml"]) for v in range(len(vehicles))]}
     return spec, files
 
 
 def tasks(spec: dict, digest: str) -> dict[str, tuple]:
     base = {k: spec[k] for k in ("ramp", "dt", "t_max", "settle", "model")}
     out = {}
-    for i, soil in enumerate(spec["soil_keys"]):
-        for j, speed in enumerate(spec["speed"]):
-            for k, torque in enumerate(spec["torque"]):
-                config = dict(base, kind=spec["manoeuvre"], soil=soil, speed=speed, torque=torque,
-                              vehicle="vehicle.toml")
-                out[f"soil{i:03d}-speed{j:03d}-torque{k:04d}"] = (config, digest)
+    for v in range(len(spec["vehicles"])):
+        for i, soil in enumerate(spec["soil_keys"]):
+            for j, speed in enumerate(spec["speed"]):
+                for k, torque in enumerate(spec["torque"]):
+                    config = dict(base, kind=spec["manoeuvre"], soil=soil, speed=speed, torque=torque,
+                                  vehicle=f"vehicle_{v}.toml")
+                    out[f"vehicle{v:02d}-soil{i:03d}-speed{j:03d}-torque{k:04d}"] = (config, digest)
     return out
 
 
@@ -143,9 +149,9 @@ def run_sweep(spec: dict, files: dict[str, bytes], out: Path | str, client=None,
 
 
 def dataset(spec: dict, results: dict, command_line=None) -> xr.Dataset:
-    shape = (len(spec["soils"]), len(spec["speed"]), len(spec["torque"]))
-    keys = sorted(results)  # soil, speed, torque order: the keys are zero-padded indices
-    dims = ("soil", "speed", "torque")
+    shape = (len(spec["vehicles"]), len(spec["soils"]), len(spec["speed"]), len(spec["torque"]))
+    keys = sorted(results)  # vehicle, soil, speed, torque order: the keys are zero-padded indices
+    dims = ("vehicle", "soil", "speed", "torque")
     ds = xr.Dataset()
     for name, (unit, text) in OUTPUTS.items():
         ds[name] = xr.DataArray(np.array([results[k][name] for k in keys], dtype=float).reshape(shape), dims=dims,
@@ -155,17 +161,20 @@ def dataset(spec: dict, results: dict, command_line=None) -> xr.Dataset:
     ds["failed"] = xr.DataArray(errors != "", dims=dims, attrs={"long_name": "the run has no result (see error)"})
     fmu = Path(spec["fmu"])
     soil_info = [provenance.fmu_soil_file(fmu, s) for s in spec["soils"]]
-    ds = ds.assign_coords(soil=[Path(s).stem for s in spec["soils"]],
+    vehicle_info = [provenance.property_file(Path(v).read_bytes(), v) for v in spec["vehicles"]]
+    names = [i["name"] for i in vehicle_info]
+    if len(set(names)) < len(names):  # copies of one file with other values: their file names tell them apart
+        names = [Path(v).stem for v in spec["vehicles"]]
+    ds = ds.assign_coords(vehicle=names, soil=[Path(s).stem for s in spec["soils"]],
                           speed=("speed", np.array(spec["speed"]), {"units": "m/s", "long_name": "cruise speed"}),
                           torque=("torque", np.array(spec["torque"]),
                                   {"units": "N m", "long_name": "brake torque per wheel after the ramp"}))
     for key in ("file", "title", "source", "sha256"):
         ds.coords[f"soil_{key}"] = ("soil", [i[key] for i in soil_info])
-    vehicle = Path(spec["vehicle"])
+        ds.coords[f"vehicle_{key}"] = ("vehicle", [i[key] for i in vehicle_info])
     ds.attrs = {"title": f"{spec['manoeuvre']} braking sweep, 4x4 on four FMU tires", "study": "sweep",
                 "manoeuvre": spec["manoeuvre"], "tire_model": spec["model"], "ramp_s": spec["ramp"],
                 "dt_s": spec["dt"], "t_max_s": spec["t_max"],
                 "settle_s": "default" if spec["settle"] is None else spec["settle"],
-                "vehicle_file": str(vehicle), "vehicle_sha256": spec["vehicle_sha256"],
                 **provenance.fmu_build(fmu), **provenance.common(command_line)}
     return ds
