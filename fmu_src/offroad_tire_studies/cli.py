@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -234,6 +235,9 @@ def main(argv: list[str] | None = None, prog: str = "offroad-tire", alias: str |
         return sweep_command(args, command, command_line)
     except (HostError, StudyError, ValueError) as exc:
         fail(str(exc))
+    except BrokenPipeError:  # `offroad-tire catalogue soils | head`: the reader has gone, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:  # an output folder that is a file, a disk that is full, ...
         fail(f"{exc.strerror or exc}: {exc.filename}" if exc.filename else str(exc))
 
