@@ -97,6 +97,15 @@ def test_map_on_a_two_worker_local_cluster_equals_the_serial_batch_bit_for_bit(l
     assert_map_equals_serial(ds)
 
 
+def test_the_default_task_size_bounds_the_work_per_task_and_still_spreads_a_small_grid():
+    big = maps.map_spec(TIRE, [SAND], pose="load", pose_values=np.linspace(2000.0, 8000.0, 40),
+                        slip_ratios=np.linspace(-0.8, 0.8, 41), slip_angles=[0.0, 0.1], passes=[1, 2, 3])
+    assert big["chunk"] * 3 <= maps.CHUNK_POINTS["load"] < (big["chunk"] + 3) * 3  # evaluations, all passes
+    small = maps.map_spec(TIRE, [SAND], pose="hub_height", pose_values=[0.33, 0.35], slip_ratios=SLIPS,
+                          slip_angles=np.linspace(0.0, 0.3, 10))  # 60 points
+    assert len(maps.tasks(small)) == maps.TASKS_PER_SOIL
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -42,9 +42,10 @@ TASKS_PER_SOIL = 4  # a small grid is still cut into this many tasks, so that mo
 FORMAT = 2  # of the saved parts: a folder from another format is a different study, never mixed
 
 
-def auto_chunk(pose: str, points_per_soil: int) -> int:
-    """Default points per task: CHUNK_POINTS[pose], fewer for a small grid (TASKS_PER_SOIL tasks), at least 16."""
-    return max(16, min(CHUNK_POINTS[pose], -(-points_per_soil // TASKS_PER_SOIL)))
+def auto_chunk(pose: str, points_per_soil: int, passes: int = 1) -> int:
+    """Default grid points per task: CHUNK_POINTS[pose] evaluations (a grid point is one per pass), fewer for a
+    small grid (TASKS_PER_SOIL tasks), at least 16."""
+    return max(16, min(CHUNK_POINTS[pose] // passes, -(-points_per_soil // TASKS_PER_SOIL)))
 
 
 def map_spec(tire: str, soils: list[str], *, pose: str, pose_values, slip_ratios, slip_angles,
@@ -59,7 +60,7 @@ def map_spec(tire: str, soils: list[str], *, pose: str, pose_values, slip_ratios
         load_soil(soil)
     p_i = [tire_set.inflation_pressure] if inflation_pressures is None else list(inflation_pressures)
     if chunk is None:
-        chunk = auto_chunk(pose, len(pose_values) * len(slip_ratios) * len(slip_angles) * len(p_i))
+        chunk = auto_chunk(pose, len(pose_values) * len(slip_ratios) * len(slip_angles) * len(p_i), len(passes))
     return {"kind": "map", "format": FORMAT, "tire": str(resolve("tire", tire).resolve()),
             "soils": [str(resolve("soil", s).resolve()) for s in soils],  # absolute: resumable from any folder
             "pose": pose, "pose_values": [float(v) for v in pose_values],
