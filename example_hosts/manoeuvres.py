@@ -7,7 +7,8 @@ from 0 to ``torque`` over ``ramp`` seconds; the run ends ``hold`` seconds after 
 holds the vehicle). Standstill: forward speed and wheel rolling speeds below ``STOP_SPEED``.
 
 Approach ``"tow"`` (the default for the sand magic formula): the speed controller's force pulls the body
-through the CG and the wheels roll free, as seed 001's FE runs prescribe the wheel-centre velocity. Seed 001's
+through the CG, as seed 001's FE runs prescribe the wheel-centre velocity, and the wheels roll free, or are driven
+at a set slip (``drive_slip``; in the sand_mf curve the slip of least net resistance, SAND_MF_DRIVE_SLIP). Seed 001's
 fitted motion resistance exceeds its gross traction at every slip (decision D13, docs/models.md), so a vehicle
 on ``sand_mf`` cannot hold 15 km/h under its own drive torque; the tow is released over ``ramp`` as the brake
 torque builds up, like the drive torque.
@@ -30,6 +31,10 @@ from .vehicle import DEFAULT_VEHICLE, OUTPUTS, WHEELS, Vehicle, load_vehicle
 # 15 ms here); 0.01 m/s ends that tail within a few steps. Sideways sliding is not part of the criterion: a skid
 # in progress when forward motion ends is physical; it is reported (lateral_speed_at_stop, _at_end) instead.
 STOP_SPEED = 0.01
+# Towed sand_mf: the wheels are driven at the slip of least net resistance (seed 001's fits give the best net pull at
+# SAE slip 0.30-0.45, Wong 0.23-0.31, at 6-8 kN), as a driver would; free-rolling wheels carry the full R_x = 0.7 F_z
+# along the steered front wheels, which pushes the car out of the 10 m circle (docs/models.md).
+SAND_MF_DRIVE_SLIP = 0.25
 SPEED_GAINS = (4.0, 4.0)  # 1/s, 1/s^2: speed PI (as an acceleration demand), critically damped at 2 rad/s
 
 
@@ -49,6 +54,7 @@ class Manoeuvre:
     vehicle: str = str(DEFAULT_VEHICLE)
     fmu: str | None = None
     approach: str | None = None  # "drive" or "tow"; None: "tow" for sand_mf (D13), "drive" otherwise
+    drive_slip: float | None = None  # towed: Wong slip the wheels are driven at (0: free rolling; None: slip_target)
 
     @property
     def towed(self) -> bool:
@@ -56,6 +62,14 @@ class Manoeuvre:
         if approach not in ("drive", "tow"):
             raise ValueError(f"approach = {approach!r}; allowed: 'drive', 'tow'")
         return approach == "tow"
+
+    @property
+    def slip_target(self) -> float:
+        """Wong slip the towed approach drives the wheels at: ``drive_slip``, or SAND_MF_DRIVE_SLIP in the sand_mf
+        curve (the steered wheels need it); else 0, free rolling."""
+        if self.drive_slip is not None:
+            return self.drive_slip
+        return SAND_MF_DRIVE_SLIP if self.model == "sand_mf" and self.kind == "curve" else 0.0
 
     @property
     def brake_start(self) -> float:
@@ -148,7 +162,7 @@ def _simulate(m: Manoeuvre, veh: Vehicle, ctrl, wall: float) -> Result:
     tow = tow_at_brake = 0.0
     rows, steps = [], 0
     stop_time = stop_s = brake_s = None
-    drive_at_brake = 0.0
+    drive = drive_at_brake = [0.0] * 4
     turns = 0.0
     last_angle = 0.0
     n_max = round(m.t_max / dt)
@@ -164,26 +178,26 @@ def _simulate(m: Manoeuvre, veh: Vehicle, ctrl, wall: float) -> Result:
             integral += err * dt
             force = p.mass * (kp * err + ki * integral)
             if towed:
-                drive, tow = 0.0, force
+                drive, tow = _slip_drive(veh, drive, m.slip_target, dt), force
             else:
-                drive = force * R / 4
+                drive = [force * R / 4] * 4
             brake_cmd = 0.0
             drive_at_brake, tow_at_brake = drive, tow
         else:
             if brake_s is None:
                 brake_s = path_s
             ramp = min(1.0, (t - t_brake) / m.ramp) if m.ramp > 0 else 1.0
-            drive, brake_cmd = drive_at_brake * (1.0 - ramp), m.torque * ramp
+            drive, brake_cmd = [d * (1.0 - ramp) for d in drive_at_brake], m.torque * ramp
             tow = tow_at_brake * (1.0 - ramp)
         # state at t with the FMU outputs of the step that ended at t (the initial equilibrium at t = 0)
-        rows.append(_row(veh, t, path_s, dev, brake_cmd, drive))
+        rows.append(_row(veh, t, path_s, dev, brake_cmd, sum(drive) / 4))
         if (stop_time is None and t >= t_brake and abs(veh.u) < STOP_SPEED
                 and max(abs(w) for w in veh.omega) * R < STOP_SPEED):
             stop_time, stop_s = t, path_s
         if stop_time is not None and t >= stop_time + m.hold:
             break
         steer = ctrl.command(veh, dt) if ctrl else 0.0
-        veh.step([brake_cmd] * 4, [drive] * 4, steer, tow)
+        veh.step([brake_cmd] * 4, drive, steer, tow)
         steps += 1
     hist = {name: np.array(col) for name, col in zip(columns(), zip(*rows))}
     summary = _summary(m, hist, stop_time, stop_s, brake_s, time.perf_counter() - wall, steps)
@@ -193,6 +207,18 @@ def _simulate(m: Manoeuvre, veh: Vehicle, ctrl, wall: float) -> Result:
     summary["fit_out_of_range"] = sum(text.count("outside the fitted") for tire in veh.tires
                                       for text in tire.texts())
     return Result(asdict(m), summary, hist)
+
+
+SLIP_GAIN = 2e4  # N m per unit slip per s: integral drive-slip control, slow against the wheel spin dynamics
+
+
+def _slip_drive(veh: Vehicle, drive: list[float], target: float, dt: float) -> list[float]:
+    """Drive torques that hold every wheel at the Wong slip ``target`` (integral control on the FMU's
+    slip_ratio output); none (free rolling) when ``target`` is 0."""
+    if target == 0.0:
+        return [0.0] * 4
+    k = OUTPUTS.index("slip_ratio")
+    return [max(d + SLIP_GAIN * (target - out[k]) * dt, 0.0) for d, out in zip(drive, veh.out)]
 
 
 def _row(veh: Vehicle, t, path_s, dev, brake_cmd, drive) -> list:

@@ -228,41 +228,58 @@ def test_at_a_slip_angle_R_x_stays_along_the_wheel_and_R_y_is_its_lateral_part()
     assert r.state.Fy == pytest.approx(-side, rel=1e-4)  # ISO: opposes v_y > 0
 
 
-def steady_circle_front_force(speed, radius=10.0):
-    """Steady circle of the default host vehicle on the fitted forces (bicycle model, static loads, towed
-    free-rolling wheels: gross F_x = 0): the largest body-lateral force one front wheel gives over every steer
-    angle, and the force the yaw balance asks of it (N). The rear slip angle is the one that carries the rear's
-    share; it fixes the body slip angle and so the front wheel's direction of travel."""
+def steady_circle_front_force(speed, radius=10.0, drive_slip=None):
+    """Steady circle of the default host vehicle on the fitted forces (bicycle model, static loads, towed): the
+    largest body-lateral force one front wheel gives over every steer angle, and the force the yaw balance asks
+    of it (N). Wheels free rolling (gross F_x = 0), or all driven at the SAE slip ``drive_slip`` as the host's
+    sand_mf curve does. The rear slip angle is the one that carries the rear's share; it fixes the body slip
+    angle and so the front wheel's direction of travel."""
     from example_hosts.vehicle import load_vehicle
     p = load_vehicle()
     m, a, b = p.mass, p.cg_to_front_axle, p.cg_to_rear_axle
     L, ay = a + b, speed ** 2 / radius
     fz_front, fz_rear = m * 9.81 * b / L / 2, m * 9.81 * a / L / 2
+    slips = np.linspace(-0.8, 0.8, 3201)
 
-    def free_rolling(fz, alpha):
-        slips = np.linspace(-0.8, 0.8, 3201)
-        gross = np.array([sand_forces(fz, s, math.tan(alpha)).gross for s in slips])
-        f = sand_forces(fz, float(slips[np.argmin(abs(gross))]), math.tan(alpha))
+    def wheel(fz, alpha):
+        if drive_slip is None:
+            gross = np.array([sand_forces(fz, s, math.tan(alpha)).gross for s in slips])
+            slip = float(slips[np.argmin(abs(gross))])
+        else:
+            slip = drive_slip
+        f = sand_forces(fz, slip, math.tan(alpha))
         return f.gross - f.resistance, abs(f.lateral + f.lateral_resistance)
 
     need_rear = m * ay * a / L / 2
-    alpha_rear = next(al for al in np.radians(np.arange(0.0, 16.01, 0.05))
-                      if free_rolling(fz_rear, al)[1] >= need_rear)
+    alpha_rear = next(al for al in np.radians(np.arange(0.0, 16.01, 0.05)) if wheel(fz_rear, al)[1] >= need_rear)
     # body slip angle b/R - alpha_rear, so the front wheel travels at L/R - alpha_rear to the body's x axis
     travel_front = L / radius - alpha_rear
     best = -math.inf
     for delta in np.radians(np.arange(0.1, math.degrees(p.max_steer), 0.1)):
         if delta > travel_front:
-            net, side = free_rolling(fz_front, delta - travel_front)
+            net, side = wheel(fz_front, delta - travel_front)
             best = max(best, side * math.cos(delta) + net * math.sin(delta))
     return best, m * ay * b / L / 2
 
 
 @pytest.mark.parametrize("kmh", [15.0, 5.0])
-def test_the_fitted_forces_cannot_hold_the_host_vehicle_on_the_10_m_circle(kmh):
-    # measured cause of the sand_mf curve failure (docs/models.md, "Curve braking on sand_mf"): the steered front
-    # wheel's net resistance (about 0.7 F_z, along the wheel) has an outward component R sin(delta) that beats
-    # the fitted side force (at most 0.30 F_z at 16 deg) at every steer angle the circle needs; at low speed it
-    # is worse, since the body slip angle then asks more steer of the front
+def test_free_rolling_wheels_cannot_hold_the_host_vehicle_on_the_10_m_circle(kmh):
+    # measured cause of the sand_mf curve failure with towed free-rolling wheels (docs/models.md, "Curve braking on
+    # sand_mf"): the steered front wheel's net resistance (about 0.7 F_z, along the wheel) has an outward component
+    # R sin(delta) that beats the fitted side force (at most 0.30 F_z at 16 deg) at every steer angle the circle
+    # needs; at low speed it is worse, since the body slip angle then asks more steer of the front
     best, need = steady_circle_front_force(kmh / 3.6)
     assert best < 0.2 * need if kmh == 15.0 else best < 0.0
+
+
+def test_driven_wheels_hold_the_circle_at_low_speed_but_not_at_15_kmh():
+    # driven at the slip of least net resistance (SAE 0.33 = Wong 0.25, example_hosts SAND_MF_DRIVE_SLIP) the
+    # steered wheel's along-wheel resistance falls from 0.7 to about 0.2 F_z: the side force wins up to about
+    # 10 km/h on the 10 m circle; at seed 001's FE cruise 15 km/h it still falls short of the yaw balance
+    from example_hosts.manoeuvres import SAND_MF_DRIVE_SLIP
+    sae = SAND_MF_DRIVE_SLIP / (1.0 - SAND_MF_DRIVE_SLIP)
+    for kmh in (5.0, 10.0):
+        best, need = steady_circle_front_force(kmh / 3.6, drive_slip=sae)
+        assert best > 1.3 * need, kmh
+    best, need = steady_circle_front_force(15.0 / 3.6, drive_slip=sae)
+    assert 0.6 * need < best < need

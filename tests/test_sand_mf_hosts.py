@@ -31,13 +31,14 @@ def test_under_its_own_drive_torque_a_vehicle_on_sand_mf_cannot_hold_cruise_spee
         manoeuvres.Manoeuvre(approach="push").towed
 
 
-def test_on_sand_mf_the_steered_front_axle_pushes_the_car_out_of_the_10_m_circle(desc):
-    # NOT met (docs/models.md, "Curve braking on sand_mf"): seed 001's 10 m curve. Measured cause through the
-    # FMU: the controller steers to the limit, and the front wheels' force across the body (F_y cos(delta) +
-    # F_x sin(delta), W-frame outputs) points out of the turn, as the net resistance along the steered wheel
-    # beats the fitted side force; the car is metres outside the circle at brake start
+def test_with_free_rolling_wheels_the_steered_front_axle_pushes_the_car_out_of_the_10_m_circle(desc):
+    # docs/models.md, "Curve braking on sand_mf": towed with free-rolling wheels, the controller steers to the
+    # limit, and the front wheels' force across the body (F_y cos(delta) + F_x sin(delta), W-frame outputs) points
+    # out of the turn, as the net resistance along the steered wheel beats the fitted side force; the car is
+    # metres outside the circle at brake start
     import numpy as np
-    r = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1), desc)
+    r = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1, drive_slip=0.0),
+                       desc)
     h = r.history
     settled = (h["t"] > 2.0) & (h["t"] < r.summary["brake_start"])
     d = h["steer"][settled]
@@ -48,3 +49,21 @@ def test_on_sand_mf_the_steered_front_axle_pushes_the_car_out_of_the_10_m_circle
     # the saturated steering then drives the front slip angles far past the fitted 16 deg: the FMUs warn
     assert np.degrees(np.abs(h["slip_angle_fl"][settled])).min() > 30.0
     assert r.summary["fit_out_of_range"] == 4  # every instance warned once
+
+
+def test_driven_at_the_slip_of_least_resistance_a_car_on_sand_mf_follows_the_10_m_circle_at_low_speed(desc):
+    # the host's default sand_mf curve drives the towed wheels at SAND_MF_DRIVE_SLIP: at 6 km/h the car settles on
+    # the circle with the steering inside its limit, brakes and stops there. Seed 001 states no speed for its
+    # curve; at its FE cruise 15 km/h the car still leaves the circle (the remaining miss, docs/models.md)
+    import numpy as np
+    slow = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1,
+                                               speed=6.0 / 3.6), desc)
+    h, s = slow.history, slow.summary
+    settled = (h["t"] > 3.0) & (h["t"] < s["brake_start"])  # the drive's spin-up overshoots the speed before
+    assert s["stopped"] and abs(s["path_deviation_at_brake"]) < 0.5 and s["max_path_deviation"] < 0.5
+    assert s["speed_at_brake"] == pytest.approx(6.0 / 3.6, rel=0.03)
+    assert np.all(h["steer"][settled] < 0.3)  # rad, the limit is 0.60
+    assert np.all(h["drive"][settled] > 0.0)
+    fast = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1), desc)
+    assert fast.summary["speed_at_brake"] == pytest.approx(CRUISE, rel=0.03)
+    assert -9.0 < fast.summary["path_deviation_at_brake"] < -3.0  # m, outside (12 m with free-rolling wheels)
