@@ -67,3 +67,26 @@ def test_driven_at_the_slip_of_least_resistance_a_car_on_sand_mf_follows_the_10_
     fast = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1), desc)
     assert fast.summary["speed_at_brake"] == pytest.approx(CRUISE, rel=0.03)
     assert -9.0 < fast.summary["path_deviation_at_brake"] < -3.0  # m, outside (12 m with free-rolling wheels)
+
+
+def test_in_seed001s_configuration_severe_braking_lengthens_the_braking_distance(desc):
+    # seed 001 l. 335: under very severe braking, extensive slip lengthens the braking distance. In its own
+    # configuration (the Wrangler HT at 8 kN a wheel, from 15 km/h, the brake torque applied at once) the vehicle
+    # stops shortest at a moderate torque that keeps the wheels near the fit's braking peak (-40 %) and about 4 %
+    # later with the wheels locked (-80 %, net braking force 8 % lower at 8 kN). With the hosts' 0.2 s ramp the
+    # quicker rise of a large torque hides it; on the default suv_4x4 (5.2 kN a wheel, below the fit, clamped at
+    # 6 kN where the drop is 5 %) too (docs/models.md)
+    from example_hosts.vehicle import DEFAULT_VEHICLE
+    seed001 = str(DEFAULT_VEHICLE.parent / "seed001_wrangler_8kn.toml")
+
+    def distance(torque):
+        m = manoeuvres.Manoeuvre(kind="straight", model="sand_mf", torque=torque, ramp=0.0, hold=0.05, settle=2.0,
+                                 vehicle=seed001)
+        r = manoeuvres.run(m, desc)
+        assert r.summary["stopped"] and r.summary["speed_at_brake"] == pytest.approx(CRUISE, rel=0.03)
+        return r.summary["braking_distance"], r.summary["locked_time_fraction"]
+
+    moderate, locked = distance(700.0), distance(4000.0)
+    assert moderate[1] < 0.1 and locked[1] > 0.9
+    assert locked[0] > 1.02 * moderate[0]
+    assert distance(200.0)[0] > moderate[0]  # a light brake stops later again
