@@ -9,6 +9,8 @@ from offroad_tire.models import MODELS, make_tire_model
 from offroad_tire.rim_slip import (
     CHAIN_MISSES,
     SEED003_OBSERVATIONS,
+    SEED003_PARTIAL,
+    UNSEAT_FACTOR,
     Bead,
     RimSlipTire,
     chain_slips,
@@ -27,16 +29,38 @@ SAND = load_soil("dry_sand_seed000")
 
 def test_calibration_in_the_full_chain_reproduces_the_seed003_cases_it_can():
     # seed 003 (ref. 12.3): 15 slip / no-slip outcomes of the 315/80R22.5 on upland sandy loam and hard surface,
-    # evaluated with the terramechanics model of that tire on that loam (issue-13 physics: 41 kN at 758 kPa is
-    # carried now and holds); CHAIN_MISSES states the three that no bead of this form can give in this chain, so
-    # that a change of the chain that fixes them is seen
+    # evaluated with the terramechanics model of that tire on that loam (D33: bead seat force falling with the
+    # vertical load); CHAIN_MISSES states the one that no bead can give in this chain, so that a change of the
+    # chain that fixes it is seen
     loam = SteadyTire(TRUCK, LOAM)
     for i, (surface, drawbar, mu, pressure, load, slipped) in enumerate(SEED003_OBSERVATIONS):
         bead = Bead(friction=mu).for_tire(TRUCK)
         case = (surface, drawbar, mu, pressure, load)
         expected = (not slipped) if i in CHAIN_MISSES else slipped
         assert chain_slips(bead, surface, drawbar, load, pressure, loam) is expected, case
-    assert sorted(CHAIN_MISSES) == [0, 8, 12]
+    assert sorted(CHAIN_MISSES) == [0]
+
+
+def test_seed003s_partial_slip_case_puts_the_bead_at_its_limit():
+    # seed 003 Fig. 9: 29 % rim slip (soil, 30 %, mu 0.05, 482 kPa, 13 kN), the only case between none and about
+    # 100 %: a bead at its limit. D33 chose (k_seat, k_unseat) on that line inside the 14-case polygon, so this
+    # states the calibration; 379 kPa at the same load slips fully (99.4 %, case 11), demand above capacity
+    surface, drawbar, mu, pressure, load = SEED003_PARTIAL
+    loam = SteadyTire(TRUCK, LOAM)
+    bead = Bead(friction=mu).for_tire(TRUCK)
+    demand = soil_torque_demand(loam, drawbar, load, pressure)
+    assert demand == pytest.approx(bead.capacity(pressure, load), rel=0.01)
+    assert soil_torque_demand(loam, drawbar, load, 379e3) > 1.2 * bead.capacity(379e3, load)
+
+
+def test_the_one_miss_has_the_demand_of_a_case_that_slips():
+    # CHAIN_MISSES[0]: 20 % and 40 % drawbar at mu 0.2, 379 kPa, 41 kN; the soil holds neither (at most 17.1 %
+    # of F_z), so the chain's demand is the same and no bead, of any form, gives none at 20 % and slip at 40 %
+    loam = SteadyTire(TRUCK, LOAM)
+    at_20, at_40 = (soil_torque_demand(loam, d, 41e3, 379e3) for d in (0.2, 0.4))
+    assert at_20 == at_40
+    assert SEED003_OBSERVATIONS[0][1:5] == (0.2, 0.2, 379e3, 41e3) and not SEED003_OBSERVATIONS[0][5]
+    assert SEED003_OBSERVATIONS[1][1:5] == (0.4, 0.2, 379e3, 41e3) and SEED003_OBSERVATIONS[1][5]
 
 
 def test_the_soil_bounds_the_torque_demand():
@@ -50,12 +74,16 @@ def test_the_soil_bounds_the_torque_demand():
     assert capacities[0] < demands[-1] < capacities[1]  # seed 003: mu must be 0.3 or lower for large rim slip
 
 
-def test_bead_capacity_grows_with_friction_and_pressure_not_with_speed():
+def test_bead_capacity_grows_with_friction_and_pressure_falls_with_load_not_with_speed():
     bead = Bead(friction=0.2).for_tire(TRUCK)
-    assert bead.seat_area == pytest.approx(0.389, rel=0.01)  # k_seat 0.705 times the geometric annulus
-    assert bead.capacity(379e3, 41e3) == pytest.approx(0.2 * bead.seat_area * 379e3 * bead.bead_radius)
+    assert bead.seat_area == pytest.approx(0.689, rel=0.01)  # k_seat 1.248 times the geometric annulus
+    seat = bead.seat_area * 379e3 - UNSEAT_FACTOR * 41e3  # D33: the load takes seat force off the beads
+    assert bead.capacity(379e3, 41e3) == pytest.approx(0.2 * seat * bead.bead_radius)
     assert Bead(friction=0.3).for_tire(TRUCK).capacity(379e3, 41e3) > bead.capacity(379e3, 41e3)
     assert bead.capacity(482e3, 41e3) > bead.capacity(379e3, 41e3)
+    assert bead.capacity(379e3, 41e3) < bead.capacity(379e3, 27e3) < bead.capacity(379e3, 0.0)
+    assert bead.capacity(100e3, 41e3) == 0.0  # never negative: an unseated bead passes no torque
+    assert Bead(friction=0.2, load_share=0.5).for_tire(TRUCK).capacity(379e3, 41e3) > bead.capacity(379e3, 41e3)
     assert math.isinf(Bead().capacity(379e3, 41e3))  # friction 0: ideal bead
 
 
@@ -66,7 +94,7 @@ def test_rim_slip_rate_is_seed003_eqs_1_and_2():
     assert rim_slip_rate(10.0, 0.0) == 1.0 and rim_slip_rate(0.0, 0.0) == 0.0
 
 
-def drawbar_rig(drawbar, *, speed_kmh=10.0, friction=0.06, dt=5e-3):
+def drawbar_rig(drawbar, *, speed_kmh=10.0, friction=0.045, dt=5e-3):
     """Seed 003's rig: rim spun at a fixed rate, a drawbar load d Fz on the hub (off below 0.036 km/h), the hub
     mass integrated; STIREMOD on pavement so that the tire itself has grip to spare. Runs long enough for a
     slipping tire to stop (deceleration about 1.2 m/s^2 at d = 0.4) and returns the final rim slip."""
@@ -125,7 +153,7 @@ def test_rim_slip_trends_on_soil():
     # the loam's torque demand grows with p_inf about as fast as the bead capacity: a lower pressure slips LESS
     # (seed: more). Seed 003's own pressure cases (60 % drawbar, wheel stationary) hold in the dynamic run below
     low = driven_on_loam(pressure=276e3)
-    assert low.rim_slip_rate < base - 0.02  # 0.466 against 0.500
+    assert low.rim_slip_rate < base - 0.02  # 0.472 against 0.500
     assert driven_on_loam(speed_kmh=40.0, steps=80, dt=0.0025).rim_slip_rate == pytest.approx(base, abs=0.02)
     assert driven_on_loam(friction=0.0).rim_slip_rate == 0.0  # ideal bead
 
@@ -201,7 +229,8 @@ def seed003_rig_in_the_chain(drawbar, friction, pressure, load, *, duration=1.0,
 def test_seed003_cases_in_a_dynamic_drawbar_run_of_the_full_chain(case):
     # issue 15: 90 % at mu 0.3 gave no rim slip (the wheel spun on the soil); seed 003: large. A slipping bead
     # leaves the wheel virtually stationary (seed 003's sensor); without rim slip the tire spins on the soil.
-    # Cases 5-6 are seed 003's pressure trend at 41 kN (482 kPa slips, 758 kPa not); 8 is a CHAIN_MISSES case
+    # Cases 5-6 are seed 003's pressure trend at 41 kN (482 kPa slips, 758 kPa not), 7-8 at 27 kN (276 slips,
+    # 379 not)
     surface, drawbar, friction, pressure, load, slipped = SEED003_OBSERVATIONS[case]
     assert surface == "soil"
     slipped = (not slipped) if case in CHAIN_MISSES else slipped

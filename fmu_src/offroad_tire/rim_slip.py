@@ -1,20 +1,23 @@
 """Tire-rim slip (seed 003, Collings et al. 2024; reference section 12): a bead that transmits a limited torque,
 for every tire model.
 
-Bead (decision D14, reference 12.4 candidate made concrete): Coulomb friction at the bead seat, as seed 003's
-contact ("the peak tangential force transmitted through the contact was mu F_z"). The inflation pressure
-presses the beads onto the rim over the sidewall's pressure area, so the torque the bead can transmit is
+Bead (decisions D14, D33; reference 12.4 candidate made concrete): Coulomb friction at the bead seat, as seed
+003's contact ("the peak tangential force transmitted through the contact was mu F_z"). The inflation pressure
+presses the beads onto the rim over the sidewall's pressure area; the vertical load, which a pneumatic tire
+carries by a drop of the carcass cord tension in the loaded sector, takes part of that seating force off the
+beads there (D33). So the torque the bead can transmit is
 
-    T_cap = mu_rim (A_seat p_inf + c_z F_z) r_b,
+    T_cap = mu_rim max(A_seat p_inf - (k_unseat - c_z) F_z, 0) r_b,
 
 r_b the bead (rim) radius R_u - H, A_seat = k_seat 2 pi (r_b H + H^2/4) the annulus from the bead to mid
-section height on both sides, c_z an optional vertical-load seating share (default 0: the calibration needs
-none). Seed 003's trends follow: less rim slip with higher mu_rim and p_inf (capacity up); more with higher
-drawbar and vertical load (the torque demand grows with both, the capacity does not); none with speed (no
-speed term); more on soil, whose motion resistance adds to the demand. Not in partial slip on the loam since issue
-13's physics: a carcass held back by the bead runs braked (slip about -0.3 to -0.4), where the soil's
-torque demand grows with p_inf about as fast as the capacity, so at a held speed 276 kPa slips less than
-379 kPa and 482 kPa about as much; seed 003's own pressure cases (60 % drawbar, stationary wheel) still hold.
+section height on both sides, k_unseat the seat force lost per newton of vertical load, c_z an optional
+vertical-load seating share (default 0). Seed 003's trends follow: less rim slip with higher mu_rim and p_inf
+(capacity up); more with higher drawbar and vertical load (the torque demand grows with both, the capacity
+falls with the load); none with speed (no speed term); more on soil, whose motion resistance adds to the
+demand. Not in partial slip on the loam since issue 13's physics: a carcass held back by the bead runs braked
+(slip about -0.3 to -0.4), where the soil's torque demand grows with p_inf about as fast as the capacity, so at
+a held speed 276 kPa slips less than 379 kPa; seed 003's own pressure cases (60 % drawbar, stationary wheel)
+hold.
 
 Drawbar (D14, re-read under issue 15): seed 003's F_x is "the towed weight used in a tire-rim slip test",
 applied at the rim centre, in % with no reference quantity; read as a fraction of F_z. Either way the rig's
@@ -27,15 +30,15 @@ most 12.9 kN m at 41 kN. A drawbar the soil cannot hold slows the wheel until it
 from 10.9 to 12.6 kN m over 20-90 %, where the seed's cases need a ratio above 1.5 (20 % at mu 0.2 holds,
 90 % at mu 0.3 slips): neither reading gives the seed's drawbar threshold in this chain.
 
-Calibration (``SEED003_OBSERVATIONS``, ``CHAIN_MISSES``, tested; redone after issue 13's physics): in the
-full chain (terramechanics model, goodyear_rhd_315_80r22_5 on upland_sandy_loam_seed003; the hard surface with
-rolling resistance 0.01 F_z and the seed's Coulomb mu 0.6), the bead slips when mu_rim A_seat p_inf r_b is
-below the demand. A_seat r_b in 0.1086-0.1138 m^3 (k_seat 0.688-0.721) makes 12 of the 15 reported cases hold;
-k_seat = 0.705 (A_seat = 0.389 m^2, 0.70 of the geometric annulus) is its middle, as before issue 13: the demands
-that bound it (hard surface, and 12.93 kN m at 41 kN, 379 kPa) did not change. 41 kN at 758 kPa, which the
-older chain could not carry, now is (13.47 kN m, capacity 16.86: no slip, as the seed). K in 0.1141-0.1356 m^3
-also makes 12 hold, trading case 3 for case 8; kept: the one holding case 3, seed 003's explicit "mu_rim 0.3 or
-lower for large rim slip even at 90 %". Three cannot hold with any bead of this form (``CHAIN_MISSES``).
+Calibration (``SEED003_OBSERVATIONS``, ``CHAIN_MISSES``, tested, D33): in the full chain (terramechanics model,
+goodyear_rhd_315_80r22_5 on upland_sandy_loam_seed003; the hard surface with rolling resistance 0.01 F_z and
+the seed's Coulomb mu 0.6), the bead slips when its capacity is below the demand. With K = A_seat r_b and
+C = -k_unseat r_b, 14 of the 15 reported cases hold for (K, C) in a polygon (K 0.183-0.235 m^3, C -1.16 to
+-0.64 m); the one case of partial slip (29 %, soil, 30 %, mu 0.05, 482 kPa, 13 kN) puts the bead at its limit
+there, which cuts the polygon to K 0.1960-0.1977 m^3, C -0.823 to -0.760 m, and k_seat = 1.248, k_unseat = 2.77
+is that segment's middle. The 15th case cannot hold in this chain with any bead (``CHAIN_MISSES``): 20 % and
+40 % drawbar at mu 0.2, 379 kPa, 41 kN have the same demand (neither can be held by the soil), and the seed
+reports none and slip. Without the load term (k_unseat 0) at most 12 hold (k_seat 0.688-0.721), as before.
 
 In a step the rim spin omega_rim is the input. When the tire model's torque demand -My at omega_rim exceeds
 T_cap, the carcass spins at the omega_tire for which |My| = T_cap: found by bracketing and Brent's method on
@@ -60,7 +63,8 @@ from .specs import BEAD_SPECS, check_value
 from .steady import OperatingPoint
 from .tire_model import TireModel, TransientResult, WheelInputs, check_step
 
-SEAT_FACTOR = 0.705  # k_seat, calibrated on seed 003 in the full chain after issue 13 (module docstring)
+SEAT_FACTOR = 1.248  # k_seat, calibrated with UNSEAT_FACTOR on seed 003 in the full chain (module docstring)
+UNSEAT_FACTOR = 2.77  # k_unseat: bead seat force lost per newton of vertical load (module docstring)
 RHO_HARD = 0.01  # rolling resistance over load on seed 003's hard surface
 GROUND_FRICTION = 0.6  # seed 003's Coulomb tire-ground contact friction
 
@@ -75,14 +79,13 @@ SEED003_OBSERVATIONS = [
     ("hard", 0.3, 0.05, 276e3, 13e3, False), ("soil", 0.3, 0.05, 758e3, 27e3, True),
     ("hard", 0.3, 0.05, 482e3, 27e3, True),
 ]
-# the cases the full chain cannot reproduce with any bead capacity mu_rim K p_inf, and why (index: reason)
+# the seed's one case of partial slip (29 %): surface, drawbar, mu_rim, p_inf (Pa), F_z (N); the calibration puts
+# the bead at its limit there (module docstring)
+SEED003_PARTIAL = ("soil", 0.3, 0.05, 482e3, 13e3)
+# the cases the full chain cannot reproduce with any bead, and why (index: reason)
 CHAIN_MISSES = {
-    0: "the soil cannot hold 20 % of 41 kN (at most 17.1 %): the wheel spins on it at 12.93 kN m, as at 40 %, "
-       "so no slip needs K >= 0.1706 m^3, and 90 % at mu 0.3, 41 kN needs K < 0.1138 m^3",
-    8: "27 kN, 379 kPa: the soil passes at most 8.65 kN m, no slip needs K >= 0.1141 m^3, "
-       "and 90 % at mu 0.3, 41 kN needs K < 0.1138 m^3",
-    12: "the hard surface at 13 kN, 276 kPa, mu 0.05: 0.31 F_z r_l = 2.11 kN m, no slip needs K >= 0.1526 m^3, "
-        "and 90 % at mu 0.3, 41 kN needs K < 0.1138 m^3",
+    0: "the soil cannot hold 20 % of 41 kN (at most 17.1 %): the wheel spins on it at 12.93 kN m, the same "
+       "demand as at 40 % (case 1, slip) with the same mu_rim, p_inf and F_z, so no bead separates the two",
 }
 
 
@@ -114,7 +117,8 @@ class Bead:
         """T_cap (N m) at inflation ``pressure`` (Pa) and vertical ``load`` (N); inf for the ideal bead."""
         if self.ideal:
             return math.inf
-        return self.friction * (self.seat_area * pressure + self.load_share * max(load, 0.0)) * self.bead_radius
+        seat = self.seat_area * pressure + (self.load_share - UNSEAT_FACTOR) * max(load, 0.0)
+        return self.friction * max(seat, 0.0) * self.bead_radius
 
 
 def rim_slip_rate(omega_rim: float, omega_tire: float) -> float:
