@@ -29,7 +29,7 @@ SAND = load_soil("dry_sand_seed000")
 
 def test_calibration_in_the_full_chain_reproduces_the_seed003_cases_it_can():
     # seed 003 (ref. 12.3): 15 slip / no-slip outcomes of the 315/80R22.5 on upland sandy loam and hard surface,
-    # evaluated with the terramechanics model of that tire on that loam (D33: bead seat force falling with the
+    # evaluated with the terramechanics model of that tire on that loam (issue 15: bead seat force falling with the
     # vertical load); CHAIN_MISSES states the one that no bead can give in this chain, so that a change of the
     # chain that fixes it is seen
     loam = SteadyTire(TRUCK, LOAM)
@@ -43,7 +43,7 @@ def test_calibration_in_the_full_chain_reproduces_the_seed003_cases_it_can():
 
 def test_seed003s_partial_slip_case_puts_the_bead_at_its_limit():
     # seed 003 Fig. 9: 29 % rim slip (soil, 30 %, mu 0.05, 482 kPa, 13 kN), the only case between none and about
-    # 100 %: a bead at its limit. D33 chose (k_seat, k_unseat) on that line inside the 14-case polygon, so this
+    # 100 %: a bead at its limit. Issue 15 chose (k_seat, k_unseat) on that line inside the 14-case polygon, so this
     # states the calibration; 379 kPa at the same load slips fully (99.4 %, case 11), demand above capacity
     surface, drawbar, mu, pressure, load = SEED003_PARTIAL
     loam = SteadyTire(TRUCK, LOAM)
@@ -77,7 +77,7 @@ def test_the_soil_bounds_the_torque_demand():
 def test_bead_capacity_grows_with_friction_and_pressure_falls_with_load_not_with_speed():
     bead = Bead(friction=0.2).for_tire(TRUCK)
     assert bead.seat_area == pytest.approx(0.689, rel=0.01)  # k_seat 1.248 times the geometric annulus
-    seat = bead.seat_area * 379e3 - UNSEAT_FACTOR * 41e3  # D33: the load takes seat force off the beads
+    seat = bead.seat_area * 379e3 - UNSEAT_FACTOR * 41e3  # the load takes seat force off the beads
     assert bead.capacity(379e3, 41e3) == pytest.approx(0.2 * seat * bead.bead_radius)
     assert Bead(friction=0.3).for_tire(TRUCK).capacity(379e3, 41e3) > bead.capacity(379e3, 41e3)
     assert bead.capacity(482e3, 41e3) > bead.capacity(379e3, 41e3)

@@ -1,11 +1,11 @@
 """Tire-rim slip (seed 003, Collings et al. 2024; reference section 12): a bead that transmits a limited torque,
 for every tire model.
 
-Bead (decisions D14, D33; reference 12.4 candidate made concrete): Coulomb friction at the bead seat, as seed
-003's contact ("the peak tangential force transmitted through the contact was mu F_z"). The inflation pressure
+Bead (decision D14, extended under issue 15; reference 12.4 candidate made concrete): Coulomb friction at the
+bead seat, as seed 003's contact ("the peak tangential force ... was mu F_z"). The inflation pressure
 presses the beads onto the rim over the sidewall's pressure area; the vertical load, which a pneumatic tire
 carries by a drop of the carcass cord tension in the loaded sector, takes part of that seating force off the
-beads there (D33). So the torque the bead can transmit is
+beads there (issue 15). So the torque the bead can transmit is
 
     T_cap = mu_rim max(A_seat p_inf - (k_unseat - c_z) F_z, 0) r_b,
 
@@ -30,7 +30,7 @@ most 12.9 kN m at 41 kN. A drawbar the soil cannot hold slows the wheel until it
 from 10.9 to 12.6 kN m over 20-90 %, where the seed's cases need a ratio above 1.5 (20 % at mu 0.2 holds,
 90 % at mu 0.3 slips): neither reading gives the seed's drawbar threshold in this chain.
 
-Calibration (``SEED003_OBSERVATIONS``, ``CHAIN_MISSES``, tested, D33): in the full chain (terramechanics model,
+Calibration (``SEED003_OBSERVATIONS``, ``CHAIN_MISSES``, tested, issue 15): in the full chain (terramechanics model,
 goodyear_rhd_315_80r22_5 on upland_sandy_loam_seed003; the hard surface with rolling resistance 0.01 F_z and
 the seed's Coulomb mu 0.6), the bead slips when its capacity is below the demand. With K = A_seat r_b and
 C = -k_unseat r_b, 14 of the 15 reported cases hold for (K, C) in a polygon (K 0.183-0.235 m^3, C -1.16 to
