@@ -228,11 +228,11 @@ def test_at_a_slip_angle_R_x_stays_along_the_wheel_and_R_y_is_its_lateral_part()
     assert r.state.Fy == pytest.approx(-side, rel=1e-4)  # ISO: opposes v_y > 0
 
 
-def steady_circle_front_force(speed, radius=10.0, drive_slip=None):
+def steady_circle_front_force(speed, radius=10.0, drive_slip=None, rear_slip=None):
     """Steady circle of the default host vehicle on the fitted forces (bicycle model, static loads, towed): the
     largest body-lateral force one front wheel gives over every steer angle, and the force the yaw balance asks
     of it (N). Wheels free rolling (gross F_x = 0), or all driven at the SAE slip ``drive_slip`` as the host's
-    sand_mf curve does. The rear slip angle is the one that carries the rear's share; it fixes the body slip
+    sand_mf curve does (the rear at ``rear_slip`` if given). The rear slip angle is the one that carries the rear's share; it fixes the body slip
     angle and so the front wheel's direction of travel."""
     from example_hosts.vehicle import load_vehicle
     p = load_vehicle()
@@ -241,17 +241,19 @@ def steady_circle_front_force(speed, radius=10.0, drive_slip=None):
     fz_front, fz_rear = m * 9.81 * b / L / 2, m * 9.81 * a / L / 2
     slips = np.linspace(-0.8, 0.8, 3201)
 
-    def wheel(fz, alpha):
-        if drive_slip is None:
+    def wheel(fz, alpha, slip=drive_slip):
+        if slip is None:
             gross = np.array([sand_forces(fz, s, math.tan(alpha)).gross for s in slips])
             slip = float(slips[np.argmin(abs(gross))])
-        else:
-            slip = drive_slip
         f = sand_forces(fz, slip, math.tan(alpha))
         return f.gross - f.resistance, abs(f.lateral + f.lateral_resistance)
 
     need_rear = m * ay * a / L / 2
-    alpha_rear = next(al for al in np.radians(np.arange(0.0, 16.01, 0.05)) if wheel(fz_rear, al)[1] >= need_rear)
+    rear = drive_slip if rear_slip is None else rear_slip
+    alpha_rear = next((al for al in np.radians(np.arange(0.0, 16.01, 0.05)) if wheel(fz_rear, al, rear)[1] >= need_rear),
+                      None)
+    if alpha_rear is None:  # the rear cannot carry its share inside the fit
+        return -math.inf, m * ay * b / L / 2
     # body slip angle b/R - alpha_rear, so the front wheel travels at L/R - alpha_rear to the body's x axis
     travel_front = L / radius - alpha_rear
     best = -math.inf
@@ -283,3 +285,13 @@ def test_driven_wheels_hold_the_circle_at_low_speed_but_not_at_15_kmh():
         assert best > 1.3 * need, kmh
     best, need = steady_circle_front_force(15.0 / 3.6, drive_slip=sae)
     assert 0.6 * need < best < need
+
+
+def test_no_split_of_the_drive_holds_the_circle_at_15_kmh():
+    # the remaining miss (docs/models.md): over front and rear drive slips inside the fit the best front wheel
+    # gives about 917 N (front SAE 0.25, rear 0.6, the rear at the fit's 16 deg edge) where the circle asks 944 N
+    results = [steady_circle_front_force(15.0 / 3.6, drive_slip=front, rear_slip=rear)
+               for front in (0.15, 0.25, 0.35) for rear in (0.0, 0.2, 0.4, 0.6, 0.8)]
+    best = max(b for b, _ in results)
+    need = results[0][1]
+    assert 0.9 * need < best < need
