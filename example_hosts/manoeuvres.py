@@ -178,7 +178,8 @@ def _simulate(m: Manoeuvre, veh: Vehicle, ctrl, wall: float) -> Result:
             integral += err * dt
             force = p.mass * (kp * err + ki * integral)
             if towed:
-                drive, tow = _slip_drive(veh, drive, m.slip_target, dt), force
+                drive = _slip_drive(veh, drive, m.slip_target, dt)
+                tow = force - sum(drive) / R  # the drive's own traction, so that the speed loop need not unwind it
             else:
                 drive = [force * R / 4] * 4
             brake_cmd = 0.0

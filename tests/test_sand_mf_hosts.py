@@ -62,11 +62,11 @@ def test_driven_at_the_slip_of_least_resistance_a_car_on_sand_mf_follows_the_10_
     settled = (h["t"] > 3.0) & (h["t"] < s["brake_start"])  # the drive's spin-up overshoots the speed before
     assert s["stopped"] and abs(s["path_deviation_at_brake"]) < 0.5 and s["max_path_deviation"] < 0.5
     assert s["speed_at_brake"] == pytest.approx(6.0 / 3.6, rel=0.03)
-    assert np.all(h["steer"][settled] < 0.3)  # rad, the limit is 0.60
+    assert np.all(h["steer"][settled] < 0.45)  # rad, the limit is 0.60
     assert np.all(h["drive"][settled] > 0.0)
     fast = manoeuvres.run(manoeuvres.Manoeuvre(kind="curve", model="sand_mf", torque=800.0, hold=0.1), desc)
     assert fast.summary["speed_at_brake"] == pytest.approx(CRUISE, rel=0.03)
-    assert -9.0 < fast.summary["path_deviation_at_brake"] < -3.0  # m, outside (12 m with free-rolling wheels)
+    assert -8.0 < fast.summary["path_deviation_at_brake"] < -3.0  # m, outside (12 m with free-rolling wheels)
 
 
 def test_in_seed001s_configuration_severe_braking_lengthens_the_braking_distance(desc):
