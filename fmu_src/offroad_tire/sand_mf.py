@@ -21,9 +21,10 @@ Decision D13 (reference section 14), settled here:
   with I_x, by 4 %). Consequence: R_x exceeds the gross traction peak at every fitted load, so the fitted wheel
   cannot pull net positive on this sand; the hosts hold the cruise speed before braking by prescribing it, as
   seed 001's FE runs do (example_hosts/manoeuvres.py). At a slip angle R_x stays along the wheel's x axis and
-  R_y is the lateral part (seed 001 splits the resistance in the tire's axes, l. 176 / 246); so a steered
-  wheel's resistance, 0.7 F_z, beats the fitted side force and no front-steered car follows seed 001's 10 m
-  circle on this model (docs/models.md, "Curve braking on sand_mf");
+  R_y is the lateral part (seed 001 splits the resistance in the tire's axes, l. 176 / 246); so a free-rolling
+  steered wheel's resistance, 0.7 F_z, beats the fitted side force; driven at the slip of least net resistance
+  a car follows seed 001's 10 m circle up to about 8 km/h, not at 15 km/h (docs/models.md, "Curve braking on
+  sand_mf");
 * the lateral fits are one-sided (alpha = 0..16 deg, SAE axes: the force grows negative). Their magnitudes
   act against the lateral slip velocity (ISO Fy = -sign(alpha) |F|); the fits' alpha = 0 intercepts are
   regression offsets (a symmetric tire carries no side force at alpha = 0), so the magnitude is interpolated
