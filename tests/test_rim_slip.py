@@ -53,6 +53,29 @@ def test_seed003s_partial_slip_case_puts_the_bead_at_its_limit():
     assert soil_torque_demand(loam, drawbar, load, 379e3) > 1.2 * bead.capacity(379e3, load)
 
 
+def test_seed003s_figure_8_and_9_statements_hold_in_the_full_chain():
+    # the outcomes seed 003's text states beyond its 15 cases (Fig. 9: 30 % drawbar, mu 0.05, the pressures of
+    # Table 1's range, taken as 276 / 379 / 482 / 758 kPa): the hard surface at 13 kN essentially none at every
+    # pressure, at 27 kN slip at 482 kPa and below (none above); the soil at 27 kN slip at every pressure, at 13 kN
+    # slip at 379 kPa and below (482: the partial case, at the limit). Fig. 8 (40 %, 379 kPa, 41 kN): on both
+    # surfaces a threshold friction beyond which slip drops to zero, higher on the soil (soil slips at 0.2, the
+    # hard surface not)
+    loam = SteadyTire(TRUCK, LOAM)
+    bead = Bead(friction=0.05).for_tire(TRUCK)
+    pressures = (276e3, 379e3, 482e3, 758e3)
+
+    def slips(surface, load, pressure, drawbar=0.3, b=bead):
+        return chain_slips(b, surface, drawbar, load, pressure, loam)
+
+    assert [slips("hard", 13e3, p) for p in pressures] == [False] * 4
+    assert [slips("hard", 27e3, p) for p in pressures] == [True, True, True, False]
+    assert [slips("soil", 27e3, p) for p in pressures] == [True] * 4
+    assert [slips("soil", 13e3, p) for p in pressures[:2]] == [True, True]
+    soil, hard = ([slips(surface, 41e3, 379e3, 0.4, Bead(friction=mu).for_tire(TRUCK)) for mu in (0.1, 0.2, 0.3, 0.4)]
+                  for surface in ("soil", "hard"))
+    assert soil == [True, True, True, False] and hard == [True, False, False, False]
+
+
 def test_the_one_miss_has_the_demand_of_a_case_that_slips():
     # CHAIN_MISSES[0]: 20 % and 40 % drawbar at mu 0.2, 379 kPa, 41 kN; the soil holds neither (at most 17.1 %
     # of F_z), so the chain's demand is the same and no bead, of any form, gives none at 20 % and slip at 40 %
