@@ -162,7 +162,7 @@ VARIABLES = (
              "tire-rim friction coefficient; 0: ideal bead, rim slip off (seed 003, docs/models.md)", "bead.friction",
              "1"),
     _setting("rim.seat_area", "Real", 0.0, 10.0, 0.0,
-             "bead seat pressure area (0: 0.705 x the geometric annulus, calibrated on seed 003 in the full chain)",
+             "bead seat pressure area (0: 1.248 x the geometric annulus, less 2.77 N of seat force per N of load; calibrated on seed 003 in the full chain)",
              "bead.seat_area", "m2"),
     _setting("rim.bead_radius", "Real", 0.0, 3.0, 0.0, "bead radius (0: unloaded radius minus section height)",
              "bead.bead_radius", "m"),
