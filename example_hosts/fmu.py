@@ -49,6 +49,22 @@ AT_REST = {"wheel.z": 0.4, "wheel.vx": 0.0, "wheel.omega": 0.0}
 # the FMU may call the logger while an instance is freed, so callback objects live as long as the process
 _KEEP_ALIVE: list = []
 
+# fmpy's addLoggerProxy (the C proxy that formats the FMU's printf-style message) keeps ONE logger per process, the
+# last one registered: with a logger per instance, every instance's messages reached the last instance's logger. So
+# one process-wide logger is registered with the proxy, and it routes each message by the componentEnvironment the
+# FMU passes back (FMI 2.0: the host's own pointer, here a key into _ROUTES).
+_ROUTES: dict[int, list] = {}
+_NEXT_KEY = [0]
+
+
+def _route(component, instance_name, status, category, message):
+    messages = _ROUTES.get(component or 0)
+    if messages is not None:
+        messages.append((status, message.decode(errors="replace") if isinstance(message, bytes) else str(message)))
+
+
+_ROUTER = fmi2CallbackLoggerTYPE(_route)
+
 
 class HostError(RuntimeError):
     """A problem a user can fix (missing FMU, parameter the FMU does not have, failed initialisation)."""
@@ -144,12 +160,12 @@ class Instance:
         self.name = name
         self.messages: list[tuple[int, str]] = []
 
-        def collect(component, instance_name, status, category, message):
-            self.messages.append((status, message.decode(errors="replace") if isinstance(message, bytes)
-                                  else str(message)))
-
+        _NEXT_KEY[0] += 1
+        key = _NEXT_KEY[0]
+        _ROUTES[key] = self.messages  # kept: the FMU may log while it is freed
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(collect)
+        self.callbacks.logger = _ROUTER
+        self.callbacks.componentEnvironment = key
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self.callbacks))
