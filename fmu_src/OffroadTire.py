@@ -124,6 +124,14 @@ class OffroadTire(TableSlave):
             return None if value - value == 0 else range_problem(var, value)
         return range_problem(var, value)
 
+    def fast_set_names(self) -> frozenset:
+        return frozenset(name for name in _PLAIN_BOUNDS if b.BY_NAME[name].type == "Real"
+                         and b.BY_NAME[name].causality == "input")
+
+    def fast_set_allowed(self, name: str) -> bool:
+        # value_set does nothing more for a written input that is not ignored, or ignored and reported already
+        return name in self.written and (name not in self._ignored or name in self._reported)
+
     def value_set(self, name: str) -> None:
         self.written.add(name)
         if name in _SOIL_SET:

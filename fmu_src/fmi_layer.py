@@ -118,6 +118,40 @@ class TableSlave(Fmi2Slave):
     def value_set(self, name: str) -> None:
         """Called after a host set ``name`` (after the whole call was accepted)."""
 
+    def fast_set_names(self) -> frozenset:
+        """Real inputs whose ``check_value`` is their declared range and nothing else: candidates for the native
+        boundary's fast fmi2SetReal (``fast_real_table``). Default: every Real input (``check_value``'s default)."""
+        return frozenset(var.name for var in self.VARIABLES if var.type == "Real" and var.causality == "input")
+
+    def fast_set_allowed(self, name: str) -> bool:
+        """Whether a set of the candidate ``name`` may now bypass ``_set``: only where ``value_set(name)`` would
+        do nothing (the fast path calls no hook). Default: always."""
+        return True
+
+    # --- the native boundary's fast Real path (build_scripts/native/fast_real.c) --------------------
+    def fast_real_table(self):
+        """(rows, flags) for the FMU's C boundary: rows (value reference, name, low, high) of every Real variable,
+        and a bytearray the C side reads: flags[i] = 1 where a fmi2SetReal of row i may write ``values`` directly
+        after the range check low <= value <= high (finite), flags[len(rows)] = 1 where a fmi2GetReal may read
+        ``values`` directly. Kept current by ``_refresh_fast`` after every call that changes what they depend on."""
+        refs = {var.name: vr for vr, var in self.vars.items()}
+        rows = [var for var in self.VARIABLES if var.type == "Real"]
+        candidates = self.fast_set_names()
+        self._fast_flags = bytearray(len(rows) + 1)
+        self._fast_slots = [(i, var.name) for i, var in enumerate(rows) if var.name in candidates]
+        self._refresh_fast()
+        return [(refs[var.name], var.name, -math.inf if var.low is None else float(var.low),
+                 math.inf if var.high is None else float(var.high)) for var in rows], self._fast_flags
+
+    def _refresh_fast(self) -> None:
+        flags = getattr(self, "_fast_flags", None)
+        if flags is None:
+            return
+        for i, name in self._fast_slots:  # a fixed or output row is never a candidate (fast_set_names)
+            flags[i] = self.initialised and self.fast_set_allowed(name)
+        # outputs in Initialization Mode come from preview(): through get_real
+        flags[-1] = self.initialised or not self._in_initialisation
+
     # --- messages ---------------------------------------------------------------------------------
     def fail(self, message: str):
         """Log an error and reject the current FMI call (fmi2Error)."""
@@ -223,12 +257,14 @@ class TableSlave(Fmi2Slave):
         self._preview_valid = False
         for _, row in entries:
             self.value_set(row.name)
+        self._refresh_fast()
 
     # --- call order -----------------------------------------------------------------------------
     _in_initialisation = False
 
     def enter_initialization_mode(self):
         self._in_initialisation = True
+        self._refresh_fast()
 
     def exit_initialization_mode(self):
         if self.initialised:
@@ -241,6 +277,7 @@ class TableSlave(Fmi2Slave):
             self.fail(f"initialisation failed: {exc}")
         self.initialised = True
         self._in_initialisation = False
+        self._refresh_fast()
 
     def terminate(self):
         self.terminated = True
@@ -279,6 +316,7 @@ class TableSlave(Fmi2Slave):
             self._restore(state)
         except Exception as exc:  # corrupted or foreign: the instance keeps its current state
             self.fail(f"FMU state rejected: {exc}")
+        self._refresh_fast()
 
     def restore_values(self, state: dict) -> dict:
         """The variable values of a state blob, cast and range-checked (a subclass may read more keys)."""

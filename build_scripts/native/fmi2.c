@@ -100,6 +100,7 @@ void fmi2FreeInstance(fmi2Component comp) {
     if (c->slave && !runtime_finalised()) {  /* after finalisation its objects are gone with the interpreter */
         GIL_ENTER;
         drain(c);
+        fast_real_free(c);
         PY.Py_DecRef(c->slave);
         GIL_LEAVE;
     }
@@ -162,6 +163,7 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     char msg[MSG];
     GIL_ENTER;
     drain(c);
+    fast_real_free(c);
     PY.Py_DecRef(c->slave);
     c->slave = NULL;
     int rc = create_slave(c, msg, sizeof msg);
@@ -255,7 +257,10 @@ static fmi2Status get_values(fmi2Component comp, Kind kind, const fmi2ValueRefer
     return s;
 }
 
+/* fmi2SetReal / fmi2GetReal first try the fast path (fast_real.c): no Python code for a host's per-step calls */
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    if (c && ((Instance *)c)->fast && vr && value && !runtime_finalised() && fast_get_real(c, vr, n, value))
+        return fmi2OK;
     return get_values(c, REAL, vr, n, value, "fmi2GetReal");
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
@@ -268,6 +273,8 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return get_values(c, STRING, vr, n, value, "fmi2GetString");
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    if (c && ((Instance *)c)->fast && vr && value && !runtime_finalised() && fast_set_real(c, vr, n, value))
+        return fmi2OK;
     return set_values(c, REAL, vr, n, value, "fmi2SetReal");
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {

@@ -55,6 +55,11 @@
     X(PyObject *, PyDict_New, (void))                                                                           \
     X(int, PyDict_SetItemString, (PyObject *, const char *, PyObject *))                                        \
     X(PyObject *, PyDict_GetItemString, (PyObject *, const char *))                                             \
+    X(PyObject *, PyDict_GetItem, (PyObject *, PyObject *))                                                     \
+    X(int, PyDict_SetItem, (PyObject *, PyObject *, PyObject *))                                                \
+    X(PyObject *, PyTuple_GetItem, (PyObject *, Py_ssize_t))                                                    \
+    X(char *, PyByteArray_AsString, (PyObject *))                                                               \
+    X(Py_ssize_t, PyByteArray_Size, (PyObject *))                                                               \
     X(PyObject *, PyEval_GetBuiltins, (void))                                                                   \
     X(PyObject *, PyEval_EvalCode, (PyObject *, PyObject *, PyObject *))                                        \
     X(PyObject *, Py_CompileString, (const char *, const char *, int))                                          \
