@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import ctypes
 import math
-from dataclasses import dataclass, replace
+import threading
+from dataclasses import replace
+from typing import NamedTuple
 
 from scipy.optimize import brentq
 
@@ -28,9 +30,11 @@ MAX_SINKAGE_RADII = 4.0
 MAX_DEFLECTION_FRACTION = 0.5
 
 
-@dataclass(frozen=True)
-class OperatingPoint:
-    """Slip state, soil memory and inflation of one steady evaluation (SI, radians)."""
+class OperatingPoint(NamedTuple):
+    """Slip state, soil memory and inflation of one steady evaluation (SI, radians).
+
+    Immutable; a NamedTuple rather than a frozen dataclass because a transient step makes one per step and a
+    frozen dataclass costs three times as much to construct (benchmarks/bench_steady.py)."""
 
     slip_ratio: float = 0.0  # Wong slip, -1 (locked) .. 1 (spinning in place)
     slip_angle: float = 0.0  # rad, -pi/2 .. pi/2
@@ -40,17 +44,21 @@ class OperatingPoint:
     lateral_slip: float | None = None  # q = v_y / max(omega R, v_x) (D24); None = from slip_ratio and slip_angle
 
     def validate(self) -> None:
-        for name in ("slip_ratio", "slip_angle", "memory_sinkage", "inflation_pressure", "sinkage_slip",
-                     "lateral_slip"):
-            value = getattr(self, name)
+        for name, value in zip(self._fields, self):
             if value is not None:
-                check_value(name, value, OPERATING_POINT_SPECS[name])
+                spec = _SPECS[name]
+                # check_value's test, done here for the common case (it formats the message of a bad value)
+                if value.__class__ is not float or not spec.low <= value <= spec.high:
+                    check_value(name, value, spec)
 
     def lateral(self) -> float:
         """q = v_y / max(omega R, v_x), given or from the slip angle."""
         if self.lateral_slip is not None:
             return self.lateral_slip
         return lateral_slip_from_angle(self.slip_ratio, self.slip_angle)
+
+
+_SPECS = OPERATING_POINT_SPECS
 
 
 class SteadyTire:
@@ -69,6 +77,29 @@ class SteadyTire:
                 tire.deflection_ratio, tire.nominal_pressure, tire.carcass_load, tire.carcass_pressure,
                 MAX_DEFLECTION_FRACTION, MAX_SINKAGE_RADII)
             self._ctx = native_core.context(self._model, self.contact._u_front, self.contact._w_half)
+            self._height_call = self._native.height_call
+            self._load_call = self._native.load_call
+        # the io buffer of the compiled calls, one per thread (a model may be evaluated from several threads)
+        self._local = threading.local()
+        # pressure laws by (sinkage slip, memory sinkage, lateral slip): a map, a load solve or a steady run asks
+        # for the same few laws many times (a load solve for two); laws are never changed after they are made
+        self._laws: dict = {}
+
+    def _io(self) -> ctypes.Array:
+        io = getattr(self._local, "io", None)
+        if io is None:
+            io = self._local.io = native_core.IO_ARRAY()
+        return io
+
+    def _pressure_law(self, sinkage_slip: float, memory_sinkage: float, q: float):
+        key = (sinkage_slip, memory_sinkage, q)
+        law = self._laws.get(key)
+        if law is None:
+            law = self.contact.pressure_law(sinkage_slip, memory_sinkage, q)
+            if len(self._laws) >= 64:  # a transient run makes a new law most steps: keep the cache small
+                self._laws.clear()
+            self._laws[key] = law
+        return law
 
     # --- kinematic pose ---------------------------------------------------------------------------
     def at_height(self, hub_height: float, point: OperatingPoint = OperatingPoint(), *,
@@ -87,7 +118,14 @@ class SteadyTire:
         model, tire, soil = self.contact, self.tire, self.soil
         s = point.slip_ratio
         q = point.lateral()
-        law = model.pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
+        law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
+        p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
+        if self._native is not None:  # first: the per-step path (height_kernel checks the depth bound below)
+            io = self._io()
+            io[0:11] = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, hub_height, s, q, p_i,
+                        math.nan if load_hint is None else load_hint)
+            if self._height_call(self._ctx, io) == 0:
+                return self._native_state(io[native_core.IO_OUT:native_core.IO_SIZE], point, law)
         R = tire.unloaded_radius
         lowest = law.rut_surface + (MAX_SINKAGE_RADII - 1.0) * R
         if hub_height < -lowest:
@@ -95,13 +133,6 @@ class SteadyTire:
             raise ValueError(f"hub_height = {hub_height!r} m is outside the allowed range (>= {-lowest:g} m): it puts "
                              f"the wheel centre more than {MAX_SINKAGE_RADII - 1.0:g} wheel radii below the soil "
                              f"surface it meets, and the tire would be buried beyond the model")
-        p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-        if self._native is not None:
-            io = native_core.IO_ARRAY(law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u,
-                                                    law.p_u, hub_height, s, q, p_i,
-                                                    math.nan if load_hint is None else load_hint)
-            if self._native.height_call(self._ctx, io) == 0:
-                return self._native_state(io[native_core.IO_OUT:], point, law)
         # Rigid or flexible (ref. 3.2): the carcass carries at most p_i + p_c. Where the rigid wheel's bottom
         # would sink deeper than the depth at which the soil carries that pressure (Bekker's critical
         # pressure = bottom pressure k z^n), the tire flattens: a horizontal flat at that depth (seed 000
@@ -166,18 +197,17 @@ class SteadyTire:
         R = self.tire.unloaded_radius
         if load == 0.0:
             return self.solve_height(R + 1e-3, point)
-        surface = self.contact.pressure_law(point.slip_ratio, point.memory_sinkage).rut_surface
+        surface = self._pressure_law(point.slip_ratio, point.memory_sinkage, 0.0).rut_surface
         if self._native is not None:
             # the law solve_height makes for every pose of this point, made once
             s, q = point.slip_ratio, point.lateral()
-            law = self.contact.pressure_law(s if point.sinkage_slip is None else point.sinkage_slip,
-                                            point.memory_sinkage, q)
+            law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
             p_i = self.tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-            io = native_core.IO_ARRAY(law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u,
-                                                    law.p_u, s, q, p_i, load, surface,
-                                                    math.nan if guess is None else guess)
-            if self._native.load_call(self._ctx, io) == 0:
-                return self._native_state(io[native_core.IO_OUT:], point, law)
+            io = self._io()
+            io[0:12] = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i, load,
+                        surface, math.nan if guess is None else guess)
+            if self._load_call(self._ctx, io) == 0:
+                return self._native_state(io[native_core.IO_OUT:native_core.IO_SIZE], point, law)
             # failed (a load it cannot carry, a pose beyond the model): the Python solve below names the reason
         z_low = surface  # first touch of the (rut) surface: no force
         z_max = surface + MAX_SINKAGE_RADII * R
