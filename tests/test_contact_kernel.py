@@ -187,3 +187,42 @@ def test_the_fmu_ships_the_compiled_core_and_never_compiles(fmu_path, tmp_path):
     assert float(run.stdout.split()[-1]) > 0.0
     assert not (tmp_path / "cache").exists()  # no first-use compile: the shipped build was loaded
     assert "numpy integral" not in run.stderr
+
+
+# The load solve (load_solve.c: the secant on log Fz against log depth) against the solve it replaced, the secant on z
+# and the bracket with Brent's method (still the fallback): the same root to that solve's own tolerance. It stops
+# once |Fz - load| <= 1e-6 load (brentq's xtol 1e-10 m is that much at the light loads on stiff soil), so the
+# outputs may differ by about 1e-6 relative; the new solve must balance the load as well.
+SOLVE_RTOL = 2e-6
+
+
+@pytest.mark.parametrize("tire, soil", PAIRS)
+@pytest.mark.parametrize("regime", REGIMES + ["deep"])
+def test_the_load_solve_finds_the_root_of_the_bracketed_solve(tire, soil, regime):
+    fast, bracketed = models(tire, soil)
+    bracketed._power_secant = lambda *args: None  # the previous sequence: secant on z from a guess, brentq
+    rng = np.random.default_rng(zlib.crc32(f'{tire} {soil} {regime} solve'.encode()))
+    top = 3.0 * fast.tire.carcass_load
+    carried = 0
+    for _ in range(6):
+        point = random_point(rng, "combined" if regime == "deep" else regime)
+        # "deep": one to three times the carcass load, which sinks soft soils past the axle (D25)
+        load = float(rng.uniform(1.0, 3.0) * top if regime == "deep" else 10.0 ** rng.uniform(1.5, math.log10(top)))
+        guess = float(rng.uniform(0.005, 0.3)) if rng.uniform() < 0.5 else None
+        try:
+            expected = bracketed.at_load(load, point, guess=guess)
+        except ValueError as exc:
+            with pytest.raises(ValueError) as raised:
+                fast.at_load(load, point, guess=guess)
+            assert str(raised.value) == str(exc)
+            continue
+        carried += 1
+        state = fast.at_load(load, point, guess=guess)
+        assert abs(state.Fz - load) <= 1e-6 * load, (tire, soil, load, point)  # the load balance both solves end at
+        R = expected.rolling_radius + expected.deflection
+        force = max(abs(expected.Fz), abs(expected.Fx), abs(expected.Fy), 1.0)
+        for name, floor in (("Fx", force), ("Fy", force), ("Fz", force), ("Mx", force * R), ("My", force * R),
+                            ("Mz", force * R), ("sinkage", R), ("deflection", R), ("entry_angle", 1.0)):
+            a, b = getattr(state, name), getattr(expected, name)
+            assert abs(a - b) <= SOLVE_RTOL * max(abs(b), floor), (name, a, b, tire, soil, load, guess, point)
+    assert carried >= 1 or regime == "deep"

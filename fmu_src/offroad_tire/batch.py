@@ -7,7 +7,7 @@
     out["Fx"].shape   # (2, 11)
 
 Each point gives the single-point API's numbers (``SteadyTire.at_load`` or ``at_height`` with an
-``OperatingPoint``): with the compiled core (native.py) all points go to contact_kernel.c's batch_kernel in one
+``OperatingPoint``): with the compiled core (native.py) all points go to load_solve.c's batch_solve_kernel in one
 call, which runs the single-point solves point by point; without it, each point is a single-point call. A point
 depends on nothing but its own inputs (no warm start from a neighbour), which is also what lets a study split the
 points over processes and machines and still get the same dataset. A point the model cannot evaluate (a load it
@@ -155,7 +155,7 @@ def _compiled_points(model: SteadyTire, by_load: bool, flat, values) -> np.ndarr
         out, status = np.zeros((len(run), POSE_OUTPUTS)), np.zeros(len(run), dtype=np.intc)
         arrays = [np.ascontiguousarray(a, dtype=float) for a in
                   (law_values, slip[run], lateral[run], inflation[run], pose[run], surface)]
-        model._native.batch_kernel(model._model, contact._u_c, contact._w_c, contact._nodes, int(by_load), len(run),
+        model._native.batch_solve_kernel(model._model, contact._u_c, contact._w_c, contact._nodes, int(by_load), len(run),
                                    *(a.ctypes.data for a in arrays), out.ctypes.data, status.ctypes.data)
         failed[run[status != 0]] = True
         done = status == 0

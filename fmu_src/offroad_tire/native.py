@@ -22,6 +22,8 @@ import warnings
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("contact_kernel.c")
+# compiled into the same library: the load solve (load_solve.c) calls contact_kernel.c's height_kernel
+SOURCES = (SOURCE, SOURCE.with_name("load_solve.c"))
 # IEEE results kept (no -ffast-math, no fused multiply-add) so that they agree with numpy to rounding; libm need
 # not set errno (it changes no result, and lets sqrt be one instruction)
 OUTPUTS = 16  # values contact_kernel writes (O_COUNT), in the order ContactModel._state reads them
@@ -33,7 +35,7 @@ CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math
 
 
 def library_name() -> str:
-    digest = hashlib.sha256(SOURCE.read_bytes() + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in SOURCES) + " ".join(CFLAGS).encode()).hexdigest()[:16]
     return f"contact_kernel-{digest}.so"
 
 
@@ -45,7 +47,7 @@ def build_into(folder: Path) -> Path:
     os.close(fd)
     try:
         compiler = os.environ.get("CC", "cc")
-        subprocess.run([compiler, *CFLAGS, "-o", tmp, str(SOURCE), "-lm"], check=True, capture_output=True,
+        subprocess.run([compiler, *CFLAGS, "-o", tmp, *map(str, SOURCES), "-lm"], check=True, capture_output=True,
                        timeout=60)
         os.replace(tmp, target)
     finally:
@@ -72,6 +74,9 @@ def _open(path: Path):
     # batch_kernel(model, u, w, nodes, by_load, count, laws, s, q, p_i, pose, surface, out, status)
     lib.batch_kernel.argtypes = [pointer, pointer, pointer, ctypes.c_int, ctypes.c_int, ctypes.c_long] + [pointer] * 8
     lib.batch_kernel.restype = None
+    # load_solve.c: the same arguments as batch_kernel and load_call
+    lib.batch_solve_kernel.argtypes = lib.batch_kernel.argtypes
+    lib.batch_solve_kernel.restype = None
     for name, expected in (("contact_kernel_io_size", IO_SIZE), ("contact_kernel_io_out", IO_OUT),
                            ("contact_kernel_count", OUTPUTS), ("contact_kernel_pose_count", POSE_OUTPUTS),
                            ("contact_kernel_model_count", MODEL_CONSTANTS)):
@@ -83,7 +88,8 @@ def _open(path: Path):
 
 def load():
     """The loaded library, or None (then the numpy integral is used; see the module text)."""
-    if os.environ.get("OFFROAD_TIRE_NATIVE", "1") == "0" or sys.platform == "win32" or not SOURCE.exists():
+    if os.environ.get("OFFROAD_TIRE_NATIVE", "1") == "0" or sys.platform == "win32" or \
+            not all(path.exists() for path in SOURCES):
         return None
     name = library_name()
     packaged = SOURCE.with_name(name)

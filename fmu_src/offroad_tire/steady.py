@@ -78,7 +78,7 @@ class SteadyTire:
                 MAX_DEFLECTION_FRACTION, MAX_SINKAGE_RADII)
             self._ctx = native_core.context(self._model, self.contact._u_front, self.contact._w_half)
             self._height_call = self._native.height_call
-            self._load_call = self._native.load_call
+            self._load_call = self._native.load_solve_call  # load_solve.c
         # the io buffer of the compiled calls, one per thread (a model may be evaluated from several threads)
         self._local = threading.local()
         # pressure laws by (sinkage slip, memory sinkage, lateral slip): a map, a load solve or a steady run asks
@@ -215,6 +215,11 @@ class SteadyTire:
         def residual(z: float) -> float:
             return self.solve_height(R - z, point, load_hint=load).Fz - load
 
+        # load_solve.c's sequence: the power-law secant from the guess or Bekker's depth, then (where it gives up)
+        # the secant on z from the guess and the bracket with Brent's method (contact_kernel.c's load_kernel)
+        state = self._power_secant(point, load, z_low, z_max, guess)
+        if state is not None:
+            return state
         if guess is not None and z_low < guess < z_max:
             z = self._secant(residual, guess, load, z_low, z_max)
             if z is not None:
@@ -229,6 +234,51 @@ class SteadyTire:
             z_low, z_high = z_high, min(2.0 * z_high, z_max)
         z = brentq(residual, z_low, z_high, xtol=1e-10, rtol=1e-10)
         return self.solve_height(R - z, point, load_hint=load)
+
+    def _power_secant(self, point: OperatingPoint, load: float, surface: float, z_max: float,
+                      guess: float | None) -> ContactState | None:
+        """The state carrying ``load`` by the secant on log(Fz) against log(z - surface) (load_solve.c, which says
+        why), or None where it gives up: a step out of (surface, z_max], a force that is not positive, 20 steps."""
+        R = self.tire.unloaded_radius
+        law = self.contact.pressure_law(point.slip_ratio if point.sinkage_slip is None else point.sinkage_slip,
+                                        point.memory_sinkage, point.lateral())
+        if guess is None:
+            k, n = law.k, law.n
+            if not (0.0 < n < 3.0 and k > 0.0):
+                return None
+            # Bekker's static sinkage (ref. 8.1): z_0 = [3 W / ((3 - n) b k sqrt(D))]^(2/(2n+1))
+            z0 = surface + (3.0 * load / ((3.0 - n) * k * self.tire.width * math.sqrt(2.0 * R))) ** (2.0 / (2.0 * n + 1.0))
+        else:
+            z0 = guess
+        if not surface < z0 < z_max:
+            return None
+        target = math.log(load)
+        state = self.solve_height(R - z0, point, load_hint=load)
+        if not state.Fz > 0.0:
+            return None
+        x0, y0, slope = math.log(z0 - surface), math.log(state.Fz) - target, law.n + 0.5
+        for _ in range(20):
+            if not (slope > 0.0 and math.isfinite(slope)):
+                return None
+            x1 = x0 - y0 / slope
+            z1 = surface + math.exp(x1)
+            if not surface < z1 <= z_max:
+                return None
+            state = self.solve_height(R - z1, point, load_hint=load)
+            if not state.Fz > 0.0:
+                return None
+            if abs(z1 - z0) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
+                return state
+            y1 = math.log(state.Fz) - target
+            if x1 == x0:
+                return None
+            slope = (y1 - y0) / (x1 - x0)
+            # the correction the next step would make is below the tolerance: z1 is the root to it
+            z2 = surface + math.exp(x1 - y1 / slope)
+            if slope > 0.0 and abs(z2 - z1) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
+                return state
+            x0, y0, z0 = x1, y1, z1
+        return None
 
     @staticmethod
     def _secant(residual, guess: float, load: float, z_low: float, z_max: float) -> float | None:
