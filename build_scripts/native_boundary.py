@@ -31,7 +31,7 @@ import fmpy
 
 HERE = Path(__file__).resolve().parent
 NATIVE = HERE / "native"
-SOURCES = ["fmi2.c", "fmi2_state.c", "slave.c", "fast_real.c", "runtime.c", "uri.c", "json_min.c"]
+SOURCES = ["fmi2.c", "fmi2_state.c", "slave.c", "fast_values.c", "runtime.c", "uri.c", "json_min.c"]
 FMI_HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 DROPPED = {"resources/python_env.py", "resources/python_env.json"}  # the pre-boundary bootstrap, if pythonfmu packed it
 

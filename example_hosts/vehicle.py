@@ -135,6 +135,7 @@ class Vehicle:
         self.omega = [speed / self.radius] * 4
         self.brake_torque = [0.0] * 4  # signed torque the brake applies to each wheel (N m, about wheel y)
         self.rut_in, self.passes_fed = [0.0] * 4, [0] * 4
+        self._passes_set = [None] * 4  # the terrain.passes each FMU has: set once, then on change only
         self.out = [[0.0] * len(OUTPUTS) for _ in range(4)]
         self.pass_count = [0] * 4
         self.ax = self.ay = 0.0
@@ -203,7 +204,9 @@ class Vehicle:
         deltas = self.wheel_steer()
         for i, tire in enumerate(self.tires):
             tire.set_reals(self.in_refs, self.wheel_inputs(i, deltas[i]))
-            tire.set_integers(self.passes_in, [self.passes_fed[i]])
+            if self.passes_fed[i] != self._passes_set[i]:  # changes only where a rear wheel meets a new rut
+                tire.set_integers(self.passes_in, [self.passes_fed[i]])
+                self._passes_set[i] = self.passes_fed[i]
         for tire in self.tires:
             tire.step(dt)
         for i, tire in enumerate(self.tires):

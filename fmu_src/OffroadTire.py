@@ -125,8 +125,7 @@ class OffroadTire(TableSlave):
         return range_problem(var, value)
 
     def fast_set_names(self) -> frozenset:
-        return frozenset(name for name in _PLAIN_BOUNDS if b.BY_NAME[name].type == "Real"
-                         and b.BY_NAME[name].causality == "input")
+        return frozenset(name for name in _PLAIN_BOUNDS if b.BY_NAME[name].causality == "input")
 
     def fast_set_allowed(self, name: str) -> bool:
         # value_set does nothing more for a written input that is not ignored, or ignored and reported already

@@ -119,38 +119,43 @@ class TableSlave(Fmi2Slave):
         """Called after a host set ``name`` (after the whole call was accepted)."""
 
     def fast_set_names(self) -> frozenset:
-        """Real inputs whose ``check_value`` is their declared range and nothing else: candidates for the native
-        boundary's fast fmi2SetReal (``fast_real_table``). Default: every Real input (``check_value``'s default)."""
-        return frozenset(var.name for var in self.VARIABLES if var.type == "Real" and var.causality == "input")
+        """Real and Integer inputs whose ``check_value`` is their declared range and nothing else: candidates for
+        the native boundary's fast fmi2SetReal / fmi2SetInteger (``fast_table``). Default: every Real and Integer
+        input (``check_value``'s default)."""
+        return frozenset(var.name for var in self.VARIABLES if var.type in ("Real", "Integer")
+                         and var.causality == "input")
 
     def fast_set_allowed(self, name: str) -> bool:
         """Whether a set of the candidate ``name`` may now bypass ``_set``: only where ``value_set(name)`` would
-        do nothing (the fast path calls no hook). Default: always."""
+        do nothing (the fast path calls no hook). Asked again after initialisation, a state restore and each set of
+        ``name`` itself, so the answer may depend on nothing else. Default: always."""
         return True
 
-    # --- the native boundary's fast Real path (build_scripts/native/fast_real.c) --------------------
-    def fast_real_table(self):
-        """(rows, flags) for the FMU's C boundary: rows (value reference, name, low, high) of every Real variable,
-        and a bytearray the C side reads: flags[i] = 1 where a fmi2SetReal of row i may write ``values`` directly
-        after the range check low <= value <= high (finite), flags[len(rows)] = 1 where a fmi2GetReal may read
-        ``values`` directly. Kept current by ``_refresh_fast`` after every call that changes what they depend on."""
+    # --- the native boundary's fast value path (build_scripts/native/fast_values.c) ------------------
+    def fast_table(self, kind: str):
+        """(rows, flags) of the ``kind`` ("Real" or "Integer") variables for the FMU's C boundary: rows (value
+        reference, name, low, high) of every variable of the kind, and a bytearray the C side reads: flags[i] = 1
+        where a set of row i may write ``values`` directly after the range check low <= value <= high (finite),
+        flags[len(rows)] = 1 where a get may read ``values`` directly. Kept current by ``_refresh_fast``."""
         refs = {var.name: vr for vr, var in self.vars.items()}
-        rows = [var for var in self.VARIABLES if var.type == "Real"]
+        rows = [var for var in self.VARIABLES if var.type == kind]
         candidates = self.fast_set_names()
-        self._fast_flags = bytearray(len(rows) + 1)
-        self._fast_slots = [(i, var.name) for i, var in enumerate(rows) if var.name in candidates]
+        flags = bytearray(len(rows) + 1)
+        slots = [(i, var.name) for i, var in enumerate(rows) if var.name in candidates]
+        self._fast_tables = getattr(self, "_fast_tables", {})
+        self._fast_tables[kind] = (flags, slots, dict((name, i) for i, name in slots))
         self._refresh_fast()
         return [(refs[var.name], var.name, -math.inf if var.low is None else float(var.low),
-                 math.inf if var.high is None else float(var.high)) for var in rows], self._fast_flags
+                 math.inf if var.high is None else float(var.high)) for var in rows], flags
 
-    def _refresh_fast(self) -> None:
-        flags = getattr(self, "_fast_flags", None)
-        if flags is None:
-            return
-        for i, name in self._fast_slots:  # a fixed or output row is never a candidate (fast_set_names)
-            flags[i] = self.initialised and self.fast_set_allowed(name)
-        # outputs in Initialization Mode come from preview(): through get_real
-        flags[-1] = self.initialised or not self._in_initialisation
+    def _refresh_fast(self, names=None) -> None:
+        """The flags of ``fast_table``: of the variables ``names`` only (a set changes no other's), or all."""
+        for flags, all_slots, slot_of in getattr(self, "_fast_tables", {}).values():
+            slots = all_slots if names is None else [(slot_of[name], name) for name in names if name in slot_of]
+            for i, name in slots:  # a fixed or output row is never a candidate (fast_set_names)
+                flags[i] = self.initialised and self.fast_set_allowed(name)
+            # outputs in Initialization Mode come from preview(): through get_real
+            flags[-1] = self.initialised or not self._in_initialisation
 
     # --- messages ---------------------------------------------------------------------------------
     def fail(self, message: str):
@@ -257,7 +262,7 @@ class TableSlave(Fmi2Slave):
         self._preview_valid = False
         for _, row in entries:
             self.value_set(row.name)
-        self._refresh_fast()
+        self._refresh_fast([row.name for _, row in entries])  # value_set changes what a set of its name needs
 
     # --- call order -----------------------------------------------------------------------------
     _in_initialisation = False

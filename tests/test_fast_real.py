@@ -1,5 +1,5 @@
-"""The native boundary's fast fmi2SetReal/fmi2GetReal (build_scripts/native/fast_real.c) keeps every semantic of
-the Python path: the same error and message for a bad value, nothing of a bad call applied, values after an FMU
+"""The native boundary's fast fmi2SetReal/fmi2GetReal and fmi2SetInteger/fmi2GetInteger
+(build_scripts/native/fast_values.c) keep every semantic of the Python path: the same error and message for a bad value, nothing of a bad call applied, values after an FMU
 state restore and a reset, the ignored-input warning, outputs in Initialization Mode."""
 
 import pytest
@@ -11,21 +11,26 @@ from fmu_driver import Instance
 FMI2_ERROR = 3
 
 
+def _set(inst, name, value) -> None:
+    (inst.fmu.setInteger if inst.types[name] == "Integer" else inst.fmu.setReal)([inst.vr[name]], [value])
+
+
 def _bad_set(inst, name, value) -> str:
     with pytest.raises(FMICallException) as failure:
-        inst.fmu.setReal([inst.vr[name]], [value])
+        _set(inst, name, value)
     assert failure.value.status == FMI2_ERROR
     return inst.messages[-1][1]
 
 
 @pytest.mark.parametrize("name, value", [("wheel.camber", 2.0), ("wheel.camber", float("nan")),
-                                         ("wheel.vx", float("inf")), ("wheel.Fz", -1.0)])
+                                         ("wheel.vx", float("inf")), ("wheel.Fz", -1.0),
+                                         ("terrain.passes", -1), ("terrain.passes", 2_000_000)])
 def test_a_bad_value_gets_the_same_message_once_the_input_takes_the_fast_path(fmu_path, name, value):
     fresh, used = Instance(fmu_path).initialise(), Instance(fmu_path).initialise()
     try:
         good = fresh.get(name)
         for _ in range(3):  # written and stepped: its sets now bypass Python
-            used.fmu.setReal([used.vr[name]], [good])
+            _set(used, name, good)
             assert used.step(1e-3) == fmi2OK
         fresh_text, used_text = _bad_set(fresh, name, value), _bad_set(used, name, value)
         assert used_text == fresh_text and name in used_text

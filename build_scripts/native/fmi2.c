@@ -100,7 +100,7 @@ void fmi2FreeInstance(fmi2Component comp) {
     if (c->slave && !runtime_finalised()) {  /* after finalisation its objects are gone with the interpreter */
         GIL_ENTER;
         drain(c);
-        fast_real_free(c);
+        fast_values_free(c);
         PY.Py_DecRef(c->slave);
         GIL_LEAVE;
     }
@@ -163,7 +163,7 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     char msg[MSG];
     GIL_ENTER;
     drain(c);
-    fast_real_free(c);
+    fast_values_free(c);
     PY.Py_DecRef(c->slave);
     c->slave = NULL;
     int rc = create_slave(c, msg, sizeof msg);
@@ -257,13 +257,18 @@ static fmi2Status get_values(fmi2Component comp, Kind kind, const fmi2ValueRefer
     return s;
 }
 
-/* fmi2SetReal / fmi2GetReal first try the fast path (fast_real.c): no Python code for a host's per-step calls */
+/* Real and Integer gets and sets first try the fast path (fast_values.c): no Python code for a host's per-step
+ * calls */
+#define FAST(kind, call) (c && ((Instance *)c)->kind && vr && value && !runtime_finalised() && call(c, vr, n, value))
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    if (c && ((Instance *)c)->fast && vr && value && !runtime_finalised() && fast_get_real(c, vr, n, value))
+    if (FAST(fast_real, fast_get_real))
         return fmi2OK;
     return get_values(c, REAL, vr, n, value, "fmi2GetReal");
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    if (FAST(fast_integer, fast_get_integer))
+        return fmi2OK;
     return get_values(c, INTEGER, vr, n, value, "fmi2GetInteger");
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
@@ -273,11 +278,13 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return get_values(c, STRING, vr, n, value, "fmi2GetString");
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    if (c && ((Instance *)c)->fast && vr && value && !runtime_finalised() && fast_set_real(c, vr, n, value))
+    if (FAST(fast_real, fast_set_real))
         return fmi2OK;
     return set_values(c, REAL, vr, n, value, "fmi2SetReal");
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
+    if (FAST(fast_integer, fast_set_integer))
+        return fmi2OK;
     return set_values(c, INTEGER, vr, n, value, "fmi2SetInteger");
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {

@@ -13,7 +13,8 @@
 #define GIL_ENTER PyGILState_STATE gil_ = PY.PyGILState_Ensure()
 #define GIL_LEAVE PY.PyGILState_Release(gil_)
 
-/* The fast Real path's table (fast_real.c): slot per value reference, the slave's keys, ranges and flags. */
+/* The fast value path's table of one kind (fast_values.c): slot per value reference, the slave's keys, ranges
+ * and flags. */
 typedef struct {
     size_t n, n_vr;
     int *slot_of;              /* value reference -> slot, -1: not a Real variable of the table */
@@ -21,11 +22,12 @@ typedef struct {
     double *low, *high;        /* slot -> declared range (+-inf: unbounded) */
     PyObject *flags_object;    /* the slave's bytearray */
     char *flags;               /* its bytes: slot -> set may bypass Python; [n]: get may bypass Python */
-} FastReal;
+} FastTable;
 
 typedef struct {
     PyObject *slave;
-    FastReal *fast;            /* NULL: every fmi2SetReal / fmi2GetReal goes to Python */
+    FastTable *fast_real;      /* NULL: every fmi2SetReal / fmi2GetReal goes to Python */
+    FastTable *fast_integer;   /* the same for fmi2SetInteger / fmi2GetInteger */
     char *name;
     fmi2CallbackFunctions cb;
     int logging_on;
@@ -55,9 +57,11 @@ int arrays_ok(Instance *c, const char *call, size_t n, const void *vr, const voi
 PyObject *vr_list(const fmi2ValueReference vr[], size_t n);
 int load_boundary(const char *resources, char *msg, size_t n);
 int create_slave(Instance *c, char *msg, size_t n);
-void fast_real_init(Instance *c);
-void fast_real_free(Instance *c);
+void fast_values_init(Instance *c);
+void fast_values_free(Instance *c);
 int fast_set_real(Instance *c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]);
 int fast_get_real(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]);
+int fast_set_integer(Instance *c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]);
+int fast_get_integer(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]);
 
 #endif

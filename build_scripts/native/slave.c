@@ -196,7 +196,7 @@ int create_slave(Instance *c, char *msg, size_t n) {
         rc = -1;
     }
     c->slave = slave;
-    if (slave) fast_real_init(c);
+    if (slave) fast_values_init(c);
     for (PyObject **o = (PyObject *[]){folder, cls, name, visible}, **end = o + 4; o < end; o++)
         if (*o) PY.Py_DecRef(*o);
     return rc;

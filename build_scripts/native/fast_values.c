@@ -1,14 +1,14 @@
-/* fmi2SetReal / fmi2GetReal without running Python code: the per-step path of a host (docs/runtime.md, "Fast Real
- * path").
+/* fmi2SetReal / fmi2GetReal and fmi2SetInteger / fmi2GetInteger without running Python code: the per-step path of a
+ * host (docs/runtime.md, "Fast value path").
  *
- * At slave creation the slave's fast_real_table() (fmu_src/fmi_layer.py) gives every Real variable's value
- * reference, name and declared range, and a bytearray of flags the slave keeps up to date: flags[i] = 1 where a set
+ * At slave creation the slave's fast_table("Real") and fast_table("Integer") (fmu_src/fmi_layer.py) give every
+ * Real (Integer) variable's value reference, name and declared range, and a bytearray of flags the slave keeps up to date: flags[i] = 1 where a set
  * of variable i needs nothing but its range check (an input of plain range, initialised, whose set has no side
  * effect left: fmi_layer.TableSlave.fast_set_allowed); flags[n] = 1 where reading needs no model (not in
  * Initialization Mode before initialisation). A call whose every reference qualifies and whose every value is in
  * range reads or writes the slave's `values` dict directly (the dict the Python getters and setters use, the one
- * source of truth); any other call, and any value out of range, goes to the Python set_real / get_real, which
- * apply nothing and fail with their message (variable, value, allowed range), exactly as before.
+ * source of truth); any other call, and any value out of range, goes to the Python set_real / get_real (set_integer /
+ * get_integer), which apply nothing and fail with their message (variable, value, allowed range), exactly as before.
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -19,30 +19,36 @@
 
 static PyObject *name_values, *name_table;
 
-void fast_real_free(Instance *c) {
-    FastReal *f = c->fast;
+static void table_free(FastTable **table) {
+    FastTable *f = *table;
     if (!f) return;
     for (size_t i = 0; i < f->n; i++)
-        if (f->keys[i]) PY.Py_DecRef(f->keys[i]);
+        if (f->keys && f->keys[i]) PY.Py_DecRef(f->keys[i]);
     if (f->flags_object) PY.Py_DecRef(f->flags_object);
     free(f->keys), free(f->low), free(f->high), free(f->slot_of);
     free(f);
-    c->fast = NULL;
+    *table = NULL;
 }
 
-/* Reads the slave's table (the GIL held). A slave without one, or a malformed one, leaves the Python path only. */
-void fast_real_init(Instance *c) {
-    fast_real_free(c);
+void fast_values_free(Instance *c) {
+    table_free(&c->fast_real);
+    table_free(&c->fast_integer);
+}
+
+/* The slave's table of one kind (the GIL held); NULL for a slave without one, or a malformed one: the Python path. */
+static FastTable *table_init(Instance *c, const char *kind) {
     if (!name_values) name_values = PY.PyUnicode_InternFromString("values");
-    if (!name_table) name_table = PY.PyUnicode_InternFromString("fast_real_table");
-    PyObject *result = PY.PyObject_CallMethodObjArgs(c->slave, name_table, NULL);
+    if (!name_table) name_table = PY.PyUnicode_InternFromString("fast_table");
+    PyObject *kind_name = PY.PyUnicode_FromString(kind);
+    PyObject *result = kind_name ? PY.PyObject_CallMethodObjArgs(c->slave, name_table, kind_name, NULL) : NULL;
+    if (kind_name) PY.Py_DecRef(kind_name);
     if (!result) {
         PY.PyErr_Clear();
-        return;
+        return NULL;
     }
     PyObject *rows = PY.PyTuple_GetItem(result, 0), *flags = PY.PyTuple_GetItem(result, 1);
     Py_ssize_t n = rows ? PY.PyList_Size(rows) : -1;
-    FastReal *f = calloc(1, sizeof *f);
+    FastTable *f = calloc(1, sizeof *f);
     int ok = f && n >= 0 && flags && PY.PyByteArray_Size(flags) == n + 1;
     if (ok) {
         f->n = (size_t)n;
@@ -81,19 +87,25 @@ void fast_real_init(Instance *c) {
     }
     PY.Py_DecRef(result);
     if (PY.PyErr_Occurred()) PY.PyErr_Clear();
-    c->fast = f;
-    if (!ok) fast_real_free(c);
+    if (!ok) table_free(&f);
+    return f;
 }
 
-static int slot(const FastReal *f, fmi2ValueReference vr) { return vr < f->n_vr ? f->slot_of[vr] : -1; }
+void fast_values_init(Instance *c) {
+    fast_values_free(c);
+    c->fast_real = table_init(c, "Real");
+    c->fast_integer = table_init(c, "Integer");
+}
+
+static int slot(const FastTable *f, fmi2ValueReference vr) { return vr < f->n_vr ? f->slot_of[vr] : -1; }
 
 /* 1: done (all values applied), 0: the call goes to Python (nothing applied). The GIL is taken here. */
-int fast_set_real(Instance *c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    FastReal *f = c->fast;
+static int fast_set(Instance *c, FastTable *f, const fmi2ValueReference vr[], size_t n, const fmi2Real *real,
+                    const fmi2Integer *integer) {
     if (!f || n == 0) return 0;
     for (size_t i = 0; i < n; i++) {
         int k = slot(f, vr[i]);
-        double v = value[i];
+        double v = real ? real[i] : (double)integer[i];
         /* the test of fmi_layer.range_problem: NaN fails the comparisons, +-inf the second term */
         if (k < 0 || !f->flags[k] || !(f->low[k] <= v && v <= f->high[k] && v - v == 0.0)) return 0;
     }
@@ -101,7 +113,7 @@ int fast_set_real(Instance *c, const fmi2ValueReference vr[], size_t n, const fm
     PyObject *values = PY.PyObject_GetAttr(c->slave, name_values);
     int done = values != NULL;
     for (size_t i = 0; done && i < n; i++) {
-        PyObject *number = PY.PyFloat_FromDouble(value[i]);
+        PyObject *number = real ? PY.PyFloat_FromDouble(real[i]) : PY.PyLong_FromLong(integer[i]);
         done = number && PY.PyDict_SetItem(values, f->keys[slot(f, vr[i])], number) == 0;
         if (number) PY.Py_DecRef(number);
     }
@@ -111,8 +123,8 @@ int fast_set_real(Instance *c, const fmi2ValueReference vr[], size_t n, const fm
     return done;
 }
 
-int fast_get_real(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    FastReal *f = c->fast;
+static int fast_get(Instance *c, FastTable *f, const fmi2ValueReference vr[], size_t n, fmi2Real *real,
+                    fmi2Integer *integer) {
     if (!f || n == 0 || !f->flags[f->n]) return 0;
     for (size_t i = 0; i < n; i++)
         if (slot(f, vr[i]) < 0) return 0;
@@ -121,11 +133,25 @@ int fast_get_real(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Real
     int done = values != NULL;
     for (size_t i = 0; done && i < n; i++) {
         PyObject *item = PY.PyDict_GetItem(values, f->keys[slot(f, vr[i])]);  /* borrowed */
-        value[i] = item ? PY.PyFloat_AsDouble(item) : NAN;
+        if (real) real[i] = item ? PY.PyFloat_AsDouble(item) : NAN;
+        else integer[i] = item ? (fmi2Integer)PY.PyLong_AsLong(item) : 0;
         done = item && !PY.PyErr_Occurred();
     }
     if (values) PY.Py_DecRef(values);
     if (!done) PY.PyErr_Clear();
     GIL_LEAVE;
     return done;
+}
+
+int fast_set_real(Instance *c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    return fast_set(c, c->fast_real, vr, n, value, NULL);
+}
+int fast_get_real(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    return fast_get(c, c->fast_real, vr, n, value, NULL);
+}
+int fast_set_integer(Instance *c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
+    return fast_set(c, c->fast_integer, vr, n, NULL, value);
+}
+int fast_get_integer(Instance *c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    return fast_get(c, c->fast_integer, vr, n, NULL, value);
 }
