@@ -27,7 +27,10 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Integer,
     fmi2OK,
+    fmi2Real,
+    fmi2ValueReference,
     free,
 )
 
@@ -159,6 +162,7 @@ class Instance:
         self.md, self.vr, self.types, self.dir = self.desc.md, self.desc.vr, self.desc.types, self.desc.dir
         self.name = name
         self.messages: list[tuple[int, str]] = []
+        self._arrays: dict = {}  # (value references, value type) -> ctypes arrays: _refs
 
         _NEXT_KEY[0] += 1
         key = _NEXT_KEY[0]
@@ -235,17 +239,35 @@ class Instance:
             self.time += dt
         return status
 
+    # fmpy's setReal/getReal build a ctypes array of the value references on every call: a host's per-step calls
+    # reuse one per reference list (and, for gets, one for the values), made on first use; the calls are fmpy's own
+    # fmi2SetReal/fmi2GetReal, with its status check
+    def _refs(self, refs, value_type):
+        key = (tuple(refs), value_type)
+        arrays = self._arrays.get(key)
+        if arrays is None:
+            arrays = self._arrays[key] = ((fmi2ValueReference * len(refs))(*refs), value_type * len(refs))
+        return arrays
+
     def set_reals(self, refs: list[int], values) -> None:
-        self.fmu.setReal(refs, values)
+        vr, array = self._refs(refs, fmi2Real)
+        self.fmu.fmi2SetReal(self.fmu.component, vr, len(vr), array(*values))
 
     def set_integers(self, refs: list[int], values) -> None:
-        self.fmu.setInteger(refs, values)
+        vr, array = self._refs(refs, fmi2Integer)
+        self.fmu.fmi2SetInteger(self.fmu.component, vr, len(vr), array(*values))
 
     def get_reals(self, refs: list[int]) -> list[float]:
-        return self.fmu.getReal(refs)
+        vr, array = self._refs(refs, fmi2Real)
+        values = array()
+        self.fmu.fmi2GetReal(self.fmu.component, vr, len(vr), values)
+        return values[:]
 
     def get_integers(self, refs: list[int]) -> list[int]:
-        return self.fmu.getInteger(refs)
+        vr, array = self._refs(refs, fmi2Integer)
+        values = array()
+        self.fmu.fmi2GetInteger(self.fmu.component, vr, len(vr), values)
+        return values[:]
 
     def close(self) -> None:
         # free the instance even when terminate fails (after a failed initialisation)

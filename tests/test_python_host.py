@@ -61,15 +61,18 @@ print(json.dumps({{"rows": rows, "c_fz": c.get("Fz")}}))
 
 MARKER = '''
 
-# --- marker of the second build (tests/test_python_host.py): every Real output doubled ---
-_unmarked_get_real = OffroadTire.get_real
+# --- marker of the second build (tests/test_python_host.py): the forces it reports doubled ---
+# (marked in the step, not in get_real: the native boundary reads plain Real outputs without calling get_real)
+_unmarked_evaluate = OffroadTire.evaluate
 
 
-def _marked_get_real(self, vrs):
-    return [2.0 * value for value in _unmarked_get_real(self, vrs)]
+def _marked_evaluate(self, dt):
+    _unmarked_evaluate(self, dt)
+    for name in ("Fz", "Fx"):
+        self.values[name] *= 2.0
 
 
-OffroadTire.get_real = _marked_get_real
+OffroadTire.evaluate = _marked_evaluate
 '''
 
 
