@@ -180,6 +180,8 @@ class OffroadTire(TableSlave):
 
     def initialise(self):
         self.model, self.model_name, self.tire, self.file_soil = self._build()
+        self._soil_given = None  # the soil object last passed to model.set_soil
+        self._uses_surface = b.MODEL_TRAITS[self.model_name][2]
         v = self.values
         self._ignored = b.ignored_inputs(v, self.model_name)
         for name in self._ignored:  # set before initialisation
@@ -219,8 +221,11 @@ class OffroadTire(TableSlave):
     def evaluate(self, dt: float) -> None:
         inputs = b.wheel_inputs(self.values, self.tire)  # range-checked where they entered: fmi2Set*, state blobs
         model = self.model
-        model.set_soil(self._soil(self.file_soil))
-        if b.MODEL_TRAITS[self.model_name][2]:
+        soil = self._soil(self.file_soil)
+        if soil is not self._soil_given:  # the same object every step until an input changes it
+            model.set_soil(soil)
+            self._soil_given = soil
+        if self._uses_surface:
             name = self.values["stiremod.surface"] or self.values["stiremod_file"]
             if name not in self._surface_paths:  # resolve a set's file once, not every step
                 self._surface_paths[name] = self._path("stiremod", name)
@@ -234,7 +239,7 @@ class OffroadTire(TableSlave):
             self._fit_warned = True
             self.report(f"tire_model sand_mf: load {result.state.Fz:.0f} N, slip or slip angle outside the fitted "
                         "range (6-10 kN, |I_x| <= 80 %, |alpha| <= 16 deg): clamped; warned once", Fmi2Status.warning)
-        self.values.update(b.output_values(result, inputs))
+        b.write_outputs(self.values, result, inputs)
 
     # --- FMU state ------------------------------------------------------------------------------
     def _get_fmu_state(self):
@@ -265,3 +270,4 @@ class OffroadTire(TableSlave):
     def restore_model_data(self, data) -> None:
         # the contract: a from_data that raises leaves the model as it was (tests/test_transient.py), so no backup
         self.model.from_data(data)
+        self._soil_given = None  # the restored model gets its soil again on the next step

@@ -249,7 +249,7 @@ _READS = tuple((var.name, var.target.split(".", 1)[0] == "state", var.target.spl
 
 def wheel_inputs(values: dict, tire) -> "WheelInputs":
     """The input record of one step, field by field from the rows (tire.pressure 0: the tire's own)."""
-    inputs = WheelInputs(*[values[name] for name in _INPUT_NAMES])  # positional: a dict per step costs more
+    inputs = WheelInputs(*_READ_INPUTS(values))  # positional: a dict per step costs more
     if inputs.inflation_pressure == 0.0:
         inputs.inflation_pressure = tire.inflation_pressure
     return inputs
@@ -257,6 +257,7 @@ def wheel_inputs(values: dict, tire) -> "WheelInputs":
 
 # the FMU names of the WheelInputs fields in the dataclass's order (every field has a row)
 _INPUT_NAMES = tuple({field: name for name, field in INPUT_FIELDS}[field] for field in WheelInputs.__dataclass_fields__)
+_READ_INPUTS = operator.itemgetter(*_INPUT_NAMES)
 # output_values runs every step: the reads are grouped into one attrgetter per source object, built once
 _STATE_NAMES = tuple(name for name, from_state, _ in _READS if from_state)
 _RESULT_NAMES = tuple(name for name, from_state, _ in _READS if not from_state)
@@ -266,14 +267,20 @@ _READ_RESULT = operator.attrgetter(*(field for _, from_state, field in _READS if
 
 def output_values(result, inputs) -> dict:
     """FMU output name -> value, read from the step's ``TransientResult`` and its ``ContactState``."""
-    out = dict(zip(_STATE_NAMES, _READ_STATE(result.state)))
-    out.update(zip(_RESULT_NAMES, _READ_RESULT(result)))
-    # the two outputs a row cannot say plainly: "same as the rim" and "no limit" have FMU values
-    if out["carcass_omega"] is None:
-        out["carcass_omega"] = inputs.omega
-    if math.isinf(out["bead_torque_limit"]):
-        out["bead_torque_limit"] = 0.0
+    out = {}
+    write_outputs(out, result, inputs)
     return out
+
+
+def write_outputs(values: dict, result, inputs) -> None:
+    """``output_values`` written into ``values`` (the slave's, every step: no dictionary in between)."""
+    values.update(zip(_STATE_NAMES, _READ_STATE(result.state)))
+    values.update(zip(_RESULT_NAMES, _READ_RESULT(result)))
+    # the two outputs a row cannot say plainly: "same as the rim" and "no limit" have FMU values
+    if values["carcass_omega"] is None:
+        values["carcass_omega"] = inputs.omega
+    if math.isinf(values["bead_torque_limit"]):
+        values["bead_torque_limit"] = 0.0
 
 
 def choice(values: dict, string_name: str, number_name: str, choices: tuple[str, ...]) -> str:
