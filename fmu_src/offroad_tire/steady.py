@@ -185,8 +185,9 @@ class SteadyTire:
                 guess: float | None = None) -> ContactState:
         """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved.
 
-        ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; the
-        secant method from there needs about a third of the evaluations of the bracketed solve it falls back to.
+        ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; without
+        one the solve starts from Bekker's static sinkage. The secant on log Fz against log depth (load_solve.c says
+        why) needs 4-5 evaluations; where it gives up, the secant on z from the guess and then the bracketed solve.
         """
         check_value("load", load, OPERATING_POINT_SPECS["load"])
         point.validate()
