@@ -165,6 +165,11 @@ class Vehicle:
         return [self.X + xi * c - yi * s, self.Y + xi * s + yi * c, self.hub[i], vxb * c - vyb * s,
                 vxb * s + vyb * c, self.hub_d[i], self.yaw + delta, self.omega[i], self.rut_in[i]]
 
+    def wheel_positions(self) -> list[tuple[float, float]]:
+        """Ground-frame (x, y) of the four wheel centres: wheel_inputs' first two, the same arithmetic."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return [(self.X + xi * c - yi * s, self.Y + xi * s + yi * c) for xi, yi in self.pos]
+
     def _static_height(self, i: int) -> float:
         """Hub height at which wheel i carries its static load at the start speed (bisection on FMU trials,
         each restored from a saved FMU state so the search leaves no trace in the tire's memory)."""
@@ -290,14 +295,12 @@ class Vehicle:
     def _multipass(self) -> None:
         """Front wheels write their rut and pass count where their hubs are; a rear wheel whose centre lies
         inside a front track reads them for the ground it now crosses (docs/hosts.md "Multi-pass")."""
-        deltas = self.wheel_steer()
         rut = OUTPUTS.index("rut_depth")
+        where = self.wheel_positions()
         for i in (0, 1):
-            x, y = self.wheel_inputs(i, deltas[i])[:2]
-            self.track.record(x, y, self.out[i][rut], self.pass_count[i], wheel=i)
+            self.track.record(*where[i], self.out[i][rut], self.pass_count[i], wheel=i)
         for i in (2, 3):
-            x, y = self.wheel_inputs(i, 0.0)[:2]
-            self.rut_in[i], self.passes_fed[i] = self.track.lookup(x, y)
+            self.rut_in[i], self.passes_fed[i] = self.track.lookup(*where[i])
 
     # --- reporting --------------------------------------------------------------------------------
     @property
