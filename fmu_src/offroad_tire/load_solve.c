@@ -14,11 +14,14 @@
  */
 #include <math.h>
 
-/* the layout of contact_kernel.c: model constants (M_COUNT = 22), outputs of a pose (O_POSE_COUNT = 19, checked by
- * native.py through contact_kernel_model_count / contact_kernel_pose_count) */
+/* the layout of contact_kernel.c this file was written for: native.py refuses the library when
+ * load_solve_layout() differs from contact_kernel.c's own counts (contact_kernel_model_count, _pose_count,
+ * _io_out), so a change there cannot pass silently */
 enum { M_R = 0, M_B = 1, M_MAX_SINKAGE_RADII = 21, M_COUNT = 22 };
 enum { O_FZ = 2, O_POSE_COUNT = 19 };
 enum { IO_OUT = 16 };
+
+int load_solve_layout(int which) { return which == 0 ? M_COUNT : which == 1 ? O_POSE_COUNT : IO_OUT; }
 
 int height_kernel(const double *model, const double *u, const double *w_half, int nodes, const double *law,
                   double hub, double s, double q, double p_i, double load_hint, double *out);

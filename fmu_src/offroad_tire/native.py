@@ -83,6 +83,13 @@ def _open(path: Path):
         getattr(lib, name).restype = ctypes.c_int
         if getattr(lib, name)() != expected:
             raise OSError(f"{path}: {name} {getattr(lib, name)()}, the Python side expects {expected}")
+    # load_solve.c indexes contact_kernel.c's arrays with its own copy of their layout: it must be the same
+    lib.load_solve_layout.restype = ctypes.c_int
+    lib.load_solve_layout.argtypes = [ctypes.c_int]
+    for which, name in enumerate(("contact_kernel_model_count", "contact_kernel_pose_count", "contact_kernel_io_out")):
+        if lib.load_solve_layout(which) != getattr(lib, name)():
+            raise OSError(f"{path}: load_solve.c assumes {name} = {lib.load_solve_layout(which)}, contact_kernel.c "
+                          f"has {getattr(lib, name)()}: update load_solve.c's layout")
     return lib
 
 
