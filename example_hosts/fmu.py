@@ -27,7 +27,10 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Integer,
     fmi2OK,
+    fmi2Real,
+    fmi2ValueReference,
     free,
 )
 
@@ -48,6 +51,22 @@ AT_REST = {"wheel.z": 0.4, "wheel.vx": 0.0, "wheel.omega": 0.0}
 
 # the FMU may call the logger while an instance is freed, so callback objects live as long as the process
 _KEEP_ALIVE: list = []
+
+# fmpy's addLoggerProxy (the C proxy that formats the FMU's printf-style message) keeps ONE logger per process, the
+# last one registered: with a logger per instance, every instance's messages reached the last instance's logger. So
+# one process-wide logger is registered with the proxy, and it routes each message by the componentEnvironment the
+# FMU passes back (FMI 2.0: the host's own pointer, here a key into _ROUTES).
+_ROUTES: dict[int, list] = {}
+_NEXT_KEY = [0]
+
+
+def _route(component, instance_name, status, category, message):
+    messages = _ROUTES.get(component or 0)
+    if messages is not None:
+        messages.append((status, message.decode(errors="replace") if isinstance(message, bytes) else str(message)))
+
+
+_ROUTER = fmi2CallbackLoggerTYPE(_route)
 
 
 class HostError(RuntimeError):
@@ -143,13 +162,14 @@ class Instance:
         self.md, self.vr, self.types, self.dir = self.desc.md, self.desc.vr, self.desc.types, self.desc.dir
         self.name = name
         self.messages: list[tuple[int, str]] = []
+        self._arrays: dict = {}  # (value references, value type) -> ctypes arrays: _refs
 
-        def collect(component, instance_name, status, category, message):
-            self.messages.append((status, message.decode(errors="replace") if isinstance(message, bytes)
-                                  else str(message)))
-
+        _NEXT_KEY[0] += 1
+        key = _NEXT_KEY[0]
+        _ROUTES[key] = self.messages  # kept: the FMU may log while it is freed
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(collect)
+        self.callbacks.logger = _ROUTER
+        self.callbacks.componentEnvironment = key
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self.callbacks))
@@ -219,17 +239,35 @@ class Instance:
             self.time += dt
         return status
 
+    # fmpy's setReal/getReal build a ctypes array of the value references on every call: a host's per-step calls
+    # reuse one per reference list (and, for gets, one for the values), made on first use; the calls are fmpy's own
+    # fmi2SetReal/fmi2GetReal, with its status check
+    def _refs(self, refs, value_type):
+        key = (tuple(refs), value_type)
+        arrays = self._arrays.get(key)
+        if arrays is None:
+            arrays = self._arrays[key] = ((fmi2ValueReference * len(refs))(*refs), value_type * len(refs))
+        return arrays
+
     def set_reals(self, refs: list[int], values) -> None:
-        self.fmu.setReal(refs, values)
+        vr, array = self._refs(refs, fmi2Real)
+        self.fmu.fmi2SetReal(self.fmu.component, vr, len(vr), array(*values))
 
     def set_integers(self, refs: list[int], values) -> None:
-        self.fmu.setInteger(refs, values)
+        vr, array = self._refs(refs, fmi2Integer)
+        self.fmu.fmi2SetInteger(self.fmu.component, vr, len(vr), array(*values))
 
     def get_reals(self, refs: list[int]) -> list[float]:
-        return self.fmu.getReal(refs)
+        vr, array = self._refs(refs, fmi2Real)
+        values = array()
+        self.fmu.fmi2GetReal(self.fmu.component, vr, len(vr), values)
+        return values[:]
 
     def get_integers(self, refs: list[int]) -> list[int]:
-        return self.fmu.getInteger(refs)
+        vr, array = self._refs(refs, fmi2Integer)
+        values = array()
+        self.fmu.fmi2GetInteger(self.fmu.component, vr, len(vr), values)
+        return values[:]
 
     def close(self) -> None:
         # free the instance even when terminate fails (after a failed initialisation)

@@ -118,6 +118,45 @@ class TableSlave(Fmi2Slave):
     def value_set(self, name: str) -> None:
         """Called after a host set ``name`` (after the whole call was accepted)."""
 
+    def fast_set_names(self) -> frozenset:
+        """Real and Integer inputs whose ``check_value`` is their declared range and nothing else: candidates for
+        the native boundary's fast fmi2SetReal / fmi2SetInteger (``fast_table``). Default: every Real and Integer
+        input (``check_value``'s default)."""
+        return frozenset(var.name for var in self.VARIABLES if var.type in ("Real", "Integer")
+                         and var.causality == "input")
+
+    def fast_set_allowed(self, name: str) -> bool:
+        """Whether a set of the candidate ``name`` may now bypass ``_set``: only where ``value_set(name)`` would
+        do nothing (the fast path calls no hook). Asked again after initialisation, a state restore and each set of
+        ``name`` itself, so the answer may depend on nothing else. Default: always."""
+        return True
+
+    # --- the native boundary's fast value path (build_scripts/native/fast_values.c) ------------------
+    def fast_table(self, kind: str):
+        """(rows, flags) of the ``kind`` ("Real" or "Integer") variables for the FMU's C boundary: rows (value
+        reference, name, low, high) of every variable of the kind, and a bytearray the C side reads: flags[i] = 1
+        where a set of row i may write ``values`` directly after the range check low <= value <= high (finite),
+        flags[len(rows)] = 1 where a get may read ``values`` directly. Kept current by ``_refresh_fast``."""
+        refs = {var.name: vr for vr, var in self.vars.items()}
+        rows = [var for var in self.VARIABLES if var.type == kind]
+        candidates = self.fast_set_names()
+        flags = bytearray(len(rows) + 1)
+        slots = [(i, var.name) for i, var in enumerate(rows) if var.name in candidates]
+        self._fast_tables = getattr(self, "_fast_tables", {})
+        self._fast_tables[kind] = (flags, slots, dict((name, i) for i, name in slots))
+        self._refresh_fast()
+        return [(refs[var.name], var.name, -math.inf if var.low is None else float(var.low),
+                 math.inf if var.high is None else float(var.high)) for var in rows], flags
+
+    def _refresh_fast(self, names=None) -> None:
+        """The flags of ``fast_table``: of the variables ``names`` only (a set changes no other's), or all."""
+        for flags, all_slots, slot_of in getattr(self, "_fast_tables", {}).values():
+            slots = all_slots if names is None else [(slot_of[name], name) for name in names if name in slot_of]
+            for i, name in slots:  # a fixed or output row is never a candidate (fast_set_names)
+                flags[i] = self.initialised and self.fast_set_allowed(name)
+            # outputs in Initialization Mode come from preview(): through get_real
+            flags[-1] = self.initialised or not self._in_initialisation
+
     # --- messages ---------------------------------------------------------------------------------
     def fail(self, message: str):
         """Log an error and reject the current FMI call (fmi2Error)."""
@@ -223,12 +262,14 @@ class TableSlave(Fmi2Slave):
         self._preview_valid = False
         for _, row in entries:
             self.value_set(row.name)
+        self._refresh_fast([row.name for _, row in entries])  # value_set changes what a set of its name needs
 
     # --- call order -----------------------------------------------------------------------------
     _in_initialisation = False
 
     def enter_initialization_mode(self):
         self._in_initialisation = True
+        self._refresh_fast()
 
     def exit_initialization_mode(self):
         if self.initialised:
@@ -241,6 +282,7 @@ class TableSlave(Fmi2Slave):
             self.fail(f"initialisation failed: {exc}")
         self.initialised = True
         self._in_initialisation = False
+        self._refresh_fast()
 
     def terminate(self):
         self.terminated = True
@@ -279,6 +321,7 @@ class TableSlave(Fmi2Slave):
             self._restore(state)
         except Exception as exc:  # corrupted or foreign: the instance keeps its current state
             self.fail(f"FMU state rejected: {exc}")
+        self._refresh_fast()
 
     def restore_values(self, state: dict) -> dict:
         """The variable values of a state blob, cast and range-checked (a subclass may read more keys)."""

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import ctypes
 import math
-from dataclasses import dataclass, replace
+import threading
+from dataclasses import replace
+from typing import NamedTuple
 
 from scipy.optimize import brentq
 
@@ -28,9 +30,11 @@ MAX_SINKAGE_RADII = 4.0
 MAX_DEFLECTION_FRACTION = 0.5
 
 
-@dataclass(frozen=True)
-class OperatingPoint:
-    """Slip state, soil memory and inflation of one steady evaluation (SI, radians)."""
+class OperatingPoint(NamedTuple):
+    """Slip state, soil memory and inflation of one steady evaluation (SI, radians).
+
+    Immutable; a NamedTuple rather than a frozen dataclass because a transient step makes one per step and a
+    frozen dataclass costs three times as much to construct (benchmarks/bench_steady.py)."""
 
     slip_ratio: float = 0.0  # Wong slip, -1 (locked) .. 1 (spinning in place)
     slip_angle: float = 0.0  # rad, -pi/2 .. pi/2
@@ -40,17 +44,21 @@ class OperatingPoint:
     lateral_slip: float | None = None  # q = v_y / max(omega R, v_x) (D24); None = from slip_ratio and slip_angle
 
     def validate(self) -> None:
-        for name in ("slip_ratio", "slip_angle", "memory_sinkage", "inflation_pressure", "sinkage_slip",
-                     "lateral_slip"):
-            value = getattr(self, name)
+        for name, value in zip(self._fields, self):
             if value is not None:
-                check_value(name, value, OPERATING_POINT_SPECS[name])
+                spec = _SPECS[name]
+                # check_value's test, done here for the common case (it formats the message of a bad value)
+                if value.__class__ is not float or not spec.low <= value <= spec.high:
+                    check_value(name, value, spec)
 
     def lateral(self) -> float:
         """q = v_y / max(omega R, v_x), given or from the slip angle."""
         if self.lateral_slip is not None:
             return self.lateral_slip
         return lateral_slip_from_angle(self.slip_ratio, self.slip_angle)
+
+
+_SPECS = OPERATING_POINT_SPECS
 
 
 class SteadyTire:
@@ -69,6 +77,29 @@ class SteadyTire:
                 tire.deflection_ratio, tire.nominal_pressure, tire.carcass_load, tire.carcass_pressure,
                 MAX_DEFLECTION_FRACTION, MAX_SINKAGE_RADII)
             self._ctx = native_core.context(self._model, self.contact._u_front, self.contact._w_half)
+            self._height_call = self._native.height_call
+            self._load_call = self._native.load_solve_call  # load_solve.c
+        # the io buffer of the compiled calls, one per thread (a model may be evaluated from several threads)
+        self._local = threading.local()
+        # pressure laws by (sinkage slip, memory sinkage, lateral slip): a map, a load solve or a steady run asks
+        # for the same few laws many times (a load solve for two); laws are never changed after they are made
+        self._laws: dict = {}
+
+    def _io(self) -> ctypes.Array:
+        io = getattr(self._local, "io", None)
+        if io is None:
+            io = self._local.io = native_core.IO_ARRAY()
+        return io
+
+    def _pressure_law(self, sinkage_slip: float, memory_sinkage: float, q: float):
+        key = (sinkage_slip, memory_sinkage, q)
+        law = self._laws.get(key)
+        if law is None:
+            law = self.contact.pressure_law(sinkage_slip, memory_sinkage, q)
+            if len(self._laws) >= 64:  # a transient run makes a new law most steps: keep the cache small
+                self._laws.clear()
+            self._laws[key] = law
+        return law
 
     # --- kinematic pose ---------------------------------------------------------------------------
     def at_height(self, hub_height: float, point: OperatingPoint = OperatingPoint(), *,
@@ -87,7 +118,14 @@ class SteadyTire:
         model, tire, soil = self.contact, self.tire, self.soil
         s = point.slip_ratio
         q = point.lateral()
-        law = model.pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
+        law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
+        p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
+        if self._native is not None:  # first: the per-step path (height_kernel checks the depth bound below)
+            io = self._io()
+            io[0:11] = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, hub_height, s, q, p_i,
+                        math.nan if load_hint is None else load_hint)
+            if self._height_call(self._ctx, io) == 0:
+                return self._native_state(io[native_core.IO_OUT:native_core.IO_SIZE], point, law)
         R = tire.unloaded_radius
         lowest = law.rut_surface + (MAX_SINKAGE_RADII - 1.0) * R
         if hub_height < -lowest:
@@ -95,13 +133,6 @@ class SteadyTire:
             raise ValueError(f"hub_height = {hub_height!r} m is outside the allowed range (>= {-lowest:g} m): it puts "
                              f"the wheel centre more than {MAX_SINKAGE_RADII - 1.0:g} wheel radii below the soil "
                              f"surface it meets, and the tire would be buried beyond the model")
-        p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-        if self._native is not None:
-            io = native_core.IO_ARRAY(law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u,
-                                                    law.p_u, hub_height, s, q, p_i,
-                                                    math.nan if load_hint is None else load_hint)
-            if self._native.height_call(self._ctx, io) == 0:
-                return self._native_state(io[native_core.IO_OUT:], point, law)
         # Rigid or flexible (ref. 3.2): the carcass carries at most p_i + p_c. Where the rigid wheel's bottom
         # would sink deeper than the depth at which the soil carries that pressure (Bekker's critical
         # pressure = bottom pressure k z^n), the tire flattens: a horizontal flat at that depth (seed 000
@@ -154,8 +185,9 @@ class SteadyTire:
                 guess: float | None = None) -> ContactState:
         """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved.
 
-        ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; the
-        secant method from there needs about a third of the evaluations of the bracketed solve it falls back to.
+        ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; without
+        one the solve starts from Bekker's static sinkage. The secant on log Fz against log depth (load_solve.c says
+        why) needs 4-5 evaluations; where it gives up, the secant on z from the guess and then the bracketed solve.
         """
         check_value("load", load, OPERATING_POINT_SPECS["load"])
         point.validate()
@@ -166,18 +198,17 @@ class SteadyTire:
         R = self.tire.unloaded_radius
         if load == 0.0:
             return self.solve_height(R + 1e-3, point)
-        surface = self.contact.pressure_law(point.slip_ratio, point.memory_sinkage).rut_surface
+        surface = self._pressure_law(point.slip_ratio, point.memory_sinkage, 0.0).rut_surface
         if self._native is not None:
             # the law solve_height makes for every pose of this point, made once
             s, q = point.slip_ratio, point.lateral()
-            law = self.contact.pressure_law(s if point.sinkage_slip is None else point.sinkage_slip,
-                                            point.memory_sinkage, q)
+            law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
             p_i = self.tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-            io = native_core.IO_ARRAY(law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u,
-                                                    law.p_u, s, q, p_i, load, surface,
-                                                    math.nan if guess is None else guess)
-            if self._native.load_call(self._ctx, io) == 0:
-                return self._native_state(io[native_core.IO_OUT:], point, law)
+            io = self._io()
+            io[0:12] = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i, load,
+                        surface, math.nan if guess is None else guess)
+            if self._load_call(self._ctx, io) == 0:
+                return self._native_state(io[native_core.IO_OUT:native_core.IO_SIZE], point, law)
             # failed (a load it cannot carry, a pose beyond the model): the Python solve below names the reason
         z_low = surface  # first touch of the (rut) surface: no force
         z_max = surface + MAX_SINKAGE_RADII * R
@@ -185,6 +216,11 @@ class SteadyTire:
         def residual(z: float) -> float:
             return self.solve_height(R - z, point, load_hint=load).Fz - load
 
+        # load_solve.c's sequence: the power-law secant from the guess or Bekker's depth, then (where it gives up)
+        # the secant on z from the guess and the bracket with Brent's method (contact_kernel.c's load_kernel)
+        state = self._power_secant(point, load, z_low, z_max, guess)
+        if state is not None:
+            return state
         if guess is not None and z_low < guess < z_max:
             z = self._secant(residual, guess, load, z_low, z_max)
             if z is not None:
@@ -199,6 +235,51 @@ class SteadyTire:
             z_low, z_high = z_high, min(2.0 * z_high, z_max)
         z = brentq(residual, z_low, z_high, xtol=1e-10, rtol=1e-10)
         return self.solve_height(R - z, point, load_hint=load)
+
+    def _power_secant(self, point: OperatingPoint, load: float, surface: float, z_max: float,
+                      guess: float | None) -> ContactState | None:
+        """The state carrying ``load`` by the secant on log(Fz) against log(z - surface) (load_solve.c, which says
+        why), or None where it gives up: a step out of (surface, z_max], a force that is not positive, 20 steps."""
+        R = self.tire.unloaded_radius
+        law = self.contact.pressure_law(point.slip_ratio if point.sinkage_slip is None else point.sinkage_slip,
+                                        point.memory_sinkage, point.lateral())
+        if guess is None:
+            k, n = law.k, law.n
+            if not (0.0 < n < 3.0 and k > 0.0):
+                return None
+            # Bekker's static sinkage (ref. 8.1): z_0 = [3 W / ((3 - n) b k sqrt(D))]^(2/(2n+1))
+            z0 = surface + (3.0 * load / ((3.0 - n) * k * self.tire.width * math.sqrt(2.0 * R))) ** (2.0 / (2.0 * n + 1.0))
+        else:
+            z0 = guess
+        if not surface < z0 < z_max:
+            return None
+        target = math.log(load)
+        state = self.solve_height(R - z0, point, load_hint=load)
+        if not state.Fz > 0.0:
+            return None
+        x0, y0, slope = math.log(z0 - surface), math.log(state.Fz) - target, law.n + 0.5
+        for _ in range(20):
+            if not (slope > 0.0 and math.isfinite(slope)):
+                return None
+            x1 = x0 - y0 / slope
+            z1 = surface + math.exp(x1)
+            if not surface < z1 <= z_max:
+                return None
+            state = self.solve_height(R - z1, point, load_hint=load)
+            if not state.Fz > 0.0:
+                return None
+            if abs(z1 - z0) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
+                return state
+            y1 = math.log(state.Fz) - target
+            if x1 == x0:
+                return None
+            slope = (y1 - y0) / (x1 - x0)
+            # the correction the next step would make is below the tolerance: z1 is the root to it
+            z2 = surface + math.exp(x1 - y1 / slope)
+            if slope > 0.0 and abs(z2 - z1) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
+                return state
+            x0, y0, z0 = x1, y1, z1
+        return None
 
     @staticmethod
     def _secant(residual, guess: float, load: float, z_low: float, z_max: float) -> float | None:
