@@ -317,10 +317,20 @@ class ContactModel:
         # below the surface only when the hub is) to d_bottom at each x
         d_bottom = np.maximum(r * cos_t - hub_height, 0.0)
         d_top = np.minimum(np.maximum(-hub_height - r * cos_t, 0.0), d_bottom)
+        # D27: the face's in-plane slip velocity against the soil beside it, at the depth of the passive wedge's
+        # resultant (2/3 of the face depth): (v_x - omega z_a, -omega x), z_a below the axle, in units of
+        # max(omega R, v_x)
+        z_a = np.maximum(hub_height + (2.0 / 3.0) * d_bottom, 0.0)
+        slide_x = travel - roll * z_a / R
+        slide_z = -roll * x / R
+        slide = np.sqrt(slide_x * slide_x + slide_z * slide_z)
         if q == 0.0:
             mobilised = np.zeros_like(theta)
         else:
-            pushed = np.maximum(x_top - x, 0.0) * (abs(q) / max(travel, 1e-300))
+            # D27: soil stays against a point of the face for the time the face takes to pass it, the faster of the
+            # wheel's travel and the face's own sweep (a spinning face drags the soil beside it away, as the rim
+            # renews the soil under it, D24); the sideways push over that time mobilises the passive wedge
+            pushed = np.maximum(x_top - x, 0.0) * abs(q) / np.maximum(np.maximum(np.abs(slide_x), travel), 1e-300)
             mobilised = -np.expm1(-pushed / soil.K_y)
         mobilised = mobilised * side_share  # behind the exit point, only where the rear meets uncompacted soil
         q_g = self.bulldoze_gamma * (d_bottom * d_bottom - d_top * d_top) * mobilised
@@ -332,6 +342,18 @@ class ContactModel:
         lever_z = hub_height * (q_g + q_c) + d_bottom * (q_g * (2.0 / 3.0) + q_c * 0.5)
         bull_mx = -side * float(np.dot(dx, lever_z))
         bull_mz = -side * float(np.dot(dx, x * (q_g + q_c)))
+        # D28: Coulomb friction on the pressed face along its slip velocity (Karafiath, seed 004: the sidewall's
+        # passive resistance enters the drawbar pull; the shear along the slip velocity, sideways part included, as
+        # the rim's): the in-plane share of the face's slip (slide_x, v_y, slide_z) rubs, the sideways share pushes
+        # (the passive pressure). A spinning face is pushed forward, a dragged one held back.
+        friction = self.tan_phi * dx * (q_g + q_c) / np.maximum(np.sqrt(slide * slide + q * q), 1e-300)
+        side_fx = -friction * slide_x
+        side_fz = -friction * slide_z
+        gross += float(np.sum(side_fx))
+        Fz += float(np.sum(side_fz))
+        torque += float(np.dot(z_a, side_fx) + np.dot(x, side_fz))
+        bull_mx += side * 0.5 * b * float(np.sum(side_fz))
+        bull_mz -= side * 0.5 * b * float(np.sum(side_fx))
 
         x_r = float(self._radius(np.array(theta_r), deflection)) * math.sin(theta_r)
         x_f = r_f * math.sin(theta_top)

@@ -5,7 +5,7 @@
  * Same equations, same order of operations and the same iterations as the Python versions (kept as the fallback
  * and as the reference of tests/test_contact_kernel.py: ContactModel.integrate_numpy, SteadyTire.solve_height and
  * solve_load with native=False); the comments of contact.py say where each line comes from
- * (ref. 4.1, 4.3 b, 8.5, seed 000 eq. 2.4, decisions D8, D9, D24-D26 of docs/physics.md). Plain C99 and libm,
+ * (ref. 4.1, 4.3 b, 8.5, seed 000 eq. 2.4, decisions D8, D9, D24-D28 of docs/physics.md). Plain C99 and libm,
  * no fast-math: the build keeps IEEE semantics so that the results agree with numpy to rounding.
  */
 #include <math.h>
@@ -88,12 +88,13 @@ int contact_kernel(const double *model, const double *u, const double *w_half, i
     double start[3] = {theta_m, theta_r, theta_lo};
     double x_top = R * sin(theta_top);
     double map_span = theta_m - theta_r > 1e-12 ? theta_m - theta_r : 1e-12;
-    double abs_q = fabs(q), per_travel = abs_q / (travel > 1e-300 ? travel : 1e-300);
+    double abs_q = fabs(q);
     double x_entry = R * sin(theta_f);
     double side = q != 0.0 ? copysign(1.0, q) : 0.0;
 
     double gross = 0, compaction = 0, Fz = 0, torque = 0, Fys = 0, Mx = 0, Mz = 0;
     double Fyb = 0, bull_mx = 0, bull_mz = 0, max_depth = -INFINITY, sigma_peak = 0;
+    double side_fx = 0, side_fz = 0, side_torque_x = 0, side_torque_z = 0; /* sidewall friction (D28) */
     for (int i = 0; i < 3 * nodes; i++) {
         int region = i / nodes, k = i % nodes;
         double theta = start[region] + u[k] * span[region];
@@ -141,9 +142,15 @@ int contact_kernel(const double *model, const double *u, const double *w_half, i
         double d_bottom = depth - hub > 0.0 ? depth - hub : 0.0;
         double d_top = -hub - depth > 0.0 ? -hub - depth : 0.0;
         d_top = d_top < d_bottom ? d_top : d_bottom;
+        /* D27: the face's in-plane slip against the soil beside it, at 2/3 of the face depth (contact.py) */
+        double z_a = hub + (2.0 / 3.0) * d_bottom;
+        z_a = z_a > 0.0 ? z_a : 0.0;
+        double slide_x = travel - roll * z_a / R, slide_z = -roll * x / R;
+        double slide = sqrt(slide_x * slide_x + slide_z * slide_z);
         double mobilised = 0.0;
-        if (q != 0.0) {
-            double pushed = (x_top - x > 0.0 ? x_top - x : 0.0) * per_travel;
+        if (q != 0.0) { /* D27: soil stays against the face for the time the faster of travel and sweep takes */
+            double renewal = fabs(slide_x) > travel ? fabs(slide_x) : travel;
+            double pushed = (x_top - x > 0.0 ? x_top - x : 0.0) * abs_q / (renewal > 1e-300 ? renewal : 1e-300);
             mobilised = -expm1(-pushed / K_y);
         }
         mobilised *= side_share;
@@ -153,17 +160,25 @@ int contact_kernel(const double *model, const double *u, const double *w_half, i
         Fyb += dx * (q_g + q_c);
         bull_mx += dx * (hub * (q_g + q_c) + d_bottom * (q_g * (2.0 / 3.0) + q_c * 0.5));
         bull_mz += dx * (x * (q_g + q_c));
+        /* D28: Coulomb friction on the pressed face along its slip velocity, sideways part included */
+        double slip_speed = sqrt(slide * slide + q * q);
+        double friction = tan_phi * dx * (q_g + q_c) / (slip_speed > 1e-300 ? slip_speed : 1e-300);
+        double fx = -friction * slide_x, fz = -friction * slide_z;
+        side_fx += fx;
+        side_fz += fz;
+        side_torque_x += z_a * fx;
+        side_torque_z += x * fz;
     }
-    out[O_GROSS] = gross;
+    out[O_GROSS] = gross + side_fx;
     out[O_COMPACTION] = compaction;
-    out[O_FZ] = Fz;
-    out[O_TORQUE] = torque;
+    out[O_FZ] = Fz + side_fz;
+    out[O_TORQUE] = torque + (side_torque_x + side_torque_z);
     out[O_FYS] = -Fys;
     out[O_MX] = -Mx;
     out[O_MZ] = -Mz;
     out[O_FYB] = -side * Fyb;
-    out[O_BULL_MX] = -side * bull_mx;
-    out[O_BULL_MZ] = -side * bull_mz;
+    out[O_BULL_MX] = -side * bull_mx + side * 0.5 * b * side_fz;
+    out[O_BULL_MZ] = -side * bull_mz - side * 0.5 * b * side_fx;
     out[O_MAX_DEPTH] = max_depth;
     out[O_SIGMA_PEAK] = sigma_peak;
     out[O_THETA_R] = theta_r;
