@@ -42,12 +42,45 @@ def rig_point(beta_deg: float, source_slip: float, radius: float = 0.058) -> Ope
 
 @pytest.mark.parametrize("beta", [30.0, 60.0])
 def test_lateral_force_at_a_fixed_slip_angle_falls_with_driving_slip(wheel, beta):
-    # measured: Fy at 30 and 60 deg falls to 0.2-0.3 of its free-rolling value at 90 % driving slip; the model's
-    # fall is smaller (to about 0.55 at 30 deg and 0.75 at 60 deg with cmu_sand_fitted: the bulldozing part stays;
-    # docs/validation.md), the direction is stated
+    # measured: Fy at 30 and 60 deg falls to 0.20 and 0.24 of its free-rolling value at 90 % driving slip (the
+    # spinning face renews the soil it pushes, D27: the bulldozing falls with the lateral shear). Before D27 the
+    # model kept 0.54 and 0.74 (the bulldozing part stayed, and grew with the slip-sinkage)
     fy = [wheel.at_load(22.0, rig_point(beta, s)).Fy for s in (0.0, 0.5, 0.9)]
     assert fy[0] > fy[1] > fy[2] > 0.0  # positive: it opposes the slide to the right
-    assert fy[2] < 0.9 * fy[0], fy
+    assert fy[2] < 0.4 * fy[0], fy
+
+
+@pytest.mark.parametrize("beta", [30.0, 60.0])
+def test_bulldozing_at_a_fixed_slip_angle_falls_with_driving_slip(wheel, beta):
+    # D27: soil stays against a point of the spinning face only until the face's sweep carries it off
+    bulldozing = [wheel.at_load(22.0, rig_point(beta, s)).bulldozing_force for s in (0.0, 0.9)]
+    assert 0.0 < bulldozing[1] < 0.6 * bulldozing[0], bulldozing
+
+
+@pytest.mark.parametrize("beta", [30.0, 60.0])
+def test_a_wheel_rolling_at_the_travel_speed_at_a_slip_angle_is_held_back(wheel, beta):
+    # measured: Fx = -4.7 N at 30 deg and -5.5 N at 60 deg with omega R = V (the source's slip 0), although omega R
+    # exceeds v_x there (Wong slip 0.13 and 0.5): the lateral slide resists, the longitudinal slip does not pull
+    assert wheel.at_load(22.0, rig_point(beta, 0.0)).Fx < 0.0
+
+
+def test_fx_at_90_deg_rises_with_spin_to_well_above_the_straight_ahead_traction(fitted):
+    # measured at 90 deg: -7.1 N locked, +5.7 N at omega R = V, +12.1 N at the source's slip 0.5, +20.8 N at 0.9;
+    # straight ahead at 0.9 only +1.5 N. The spinning sidewall, pressed on the soil by the passive pressure, rubs
+    # it backwards and is pushed forwards (D28); the rim alone gives a few newtons
+    fx = [fitted.at_load(17.0, rig_point(90.0, s)).Fx for s in (-1.0, 0.0, 0.5)]
+    assert fx[0] < 0.0 < fx[1] < fx[2], fx
+    spun_sideways = fitted.at_load(17.0, rig_point(90.0, 0.9)).Fx
+    assert spun_sideways > 2.0 * fitted.at_load(25.0, rig_point(0.0, 0.9)).Fx > 0.0
+
+
+def test_a_sideways_sliding_wheel_that_does_not_turn_has_no_sidewall_thrust(fitted):
+    # D28: the face of a locked wheel sliding sideways does not move in its own plane, so its friction has no
+    # forward part: a spinning one at the same pose is pushed forwards by it
+    locked = fitted.at_height(0.0, OperatingPoint(0.0, math.pi / 2, lateral_slip=-1e6))
+    spinning = fitted.at_height(0.0, OperatingPoint(1.0, math.pi / 2, lateral_slip=-0.1))
+    assert locked.bulldozing_force > 0.0 and spinning.bulldozing_force > 0.0
+    assert spinning.gross_traction > locked.gross_traction + 0.2 * spinning.bulldozing_force
 
 
 def test_sinkage_grows_with_slip_angle(wheel):
