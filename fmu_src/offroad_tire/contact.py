@@ -8,7 +8,7 @@ s = 1 - V/(omega R) in [0, 1], braking s = omega R / V - 1 in [-1, 0). Slip angl
 
 The integral runs over Gauss-Legendre nodes on the front region [theta_m, theta_top] and the
 rear region [theta_r, theta_m] (from -theta_top at a slip angle, for the rear sidewall: D26). The Wong-Reece rear
-stress (ref. 4.1, Chan eq. 4.15) is the front profile at the mapped angle. Decisions D8, D16, D24-D26 are in
+stress (ref. 4.1, Chan eq. 4.15) is the front profile at the mapped angle. Decisions D8, D16, D24-D28 are in
 docs/physics.md. The integral runs in C (contact_kernel.c through native.py) where it compiled, else in numpy
 (``integrate_numpy``, also the reference the C is tested against).
 """
