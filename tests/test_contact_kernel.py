@@ -112,7 +112,8 @@ def test_at_load_agrees_with_the_reference(tire, soil, regime):
     carried = 0
     for _ in range(6):
         point = random_point(rng, regime)
-        load = float(10.0 ** rng.uniform(1.5, math.log10(3.0 * fast.tire.carcass_load)))
+        # up to three carcass loads, at most 100 kN: a rigid wheel's carcass load (1 MN) only says it does not deflect
+        load = float(10.0 ** rng.uniform(1.5, math.log10(min(3.0 * fast.tire.carcass_load, 1e5))))
         guess = float(rng.uniform(0.005, 0.3)) if rng.uniform() < 0.5 else None
         try:
             expected = reference.at_load(load, point, guess=guess)
