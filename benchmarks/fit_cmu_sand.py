@@ -66,14 +66,26 @@ def operating_point(trial: dict, radius: float) -> OperatingPoint:
     return OperatingPoint(slip, math.atan(tan_a), sinkage_slip=slip, lateral_slip=lateral)
 
 
+def low_speed_fade(trial: dict, radius: float) -> tuple[float, float]:
+    """The FMU's low-speed fade of (Fx, Fy) for this trial (transient.TransientTire, docs/fmu.md "Behaviour over
+    time"): Fx fades with the longitudinal motion max(v_x, omega R), Fy with any motion. It is 1 on this rig except
+    for the locked wheel at 90 deg (v_x = 0, omega = 0), whose Fx the FMU fades to 0: without the fade the fit took
+    the steady core's -16 N there (the compaction resistance of the slip 0 / low_speed = 0 that a wheel with no
+    longitudinal motion is posed at), which the FMU never returns."""
+    v_x, v_y, roll = trial["v_x_m_s"], trial["v_y_m_s"], abs(trial["omega_rad_s"] * radius)
+    return min(1.0, max(v_x, roll) / LOW_SPEED), min(1.0, max(v_x, roll, abs(v_y)) / LOW_SPEED)
+
+
 def predict(soil, trials, tire=None) -> np.ndarray:
+    """(Fx, Fy, sinkage) per trial, as the FMU in load mode settles to them (validate_cmu.py measures the FMU)."""
     tire = tire or load_tire("cmu_k10_smooth_wheel")
     model = SteadyTire(tire, soil)
     out = []
     for t in trials:
         try:
             st = model.at_load(t["Fz_N"], operating_point(t, tire.unloaded_radius))
-            out.append((st.Fx, st.Fy, st.sinkage))
+            fade_x, fade_y = low_speed_fade(t, tire.unloaded_radius)
+            out.append((st.Fx * fade_x, st.Fy * fade_y, st.sinkage))
         except ValueError:
             out.append((math.nan, math.nan, math.nan))
     return np.array(out)

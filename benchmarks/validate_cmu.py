@@ -36,6 +36,7 @@ LOW_SPEED = 1e-4  # the smallest allowed low_speed (see the module docstring)
 # The lags only decide how soon the steady state is reached, not the state: a rigid smooth wheel has no carcass to
 # wind up, so its relaxation and bulldozing lengths are those of the soil, of the order of its shear modulus K
 RIG_LENGTH = 0.01  # m: tire.relaxation_length_x, tire.relaxation_length_y, tire.bulldozing_length
+ZERO_FORCE = 1e-6  # N: a predicted force below this has no sign (the sign check)
 DT, DURATION = 0.1, 12.0  # s: the lags of the smooth wheel (10 mm over 10 mm/s) settle within a few seconds
 
 
@@ -117,14 +118,18 @@ def report(trials, results) -> dict:
         print(line(f"beta {b:g} deg", beta == b))
     for s in sorted(set(slip)):
         print(line(f"slip {s:+.1f}", slip == s))
-    # sign check where the measured force exceeds 1 N
-    wrong = [(int(t["trial"]), c, t["beta_deg"]) for t, r in zip(trials, results) for c in ("Fx", "Fy")
-             if abs(t[f"{c}_N"]) > 1.0 and t[f"{c}_N"] * r[c] <= 0.0]
+    # sign check where the measured force exceeds 1 N; a prediction that is zero to rounding (the faded Fx of the
+    # locked wheel at 90 deg is 1e-13 N) has no sign and counts as wrong
+    wrong = [(t, c, r[c]) for t, r in zip(trials, results) for c in ("Fx", "Fy")
+             if abs(t[f"{c}_N"]) > 1.0 and (abs(r[c]) < ZERO_FORCE or t[f"{c}_N"] * r[c] < 0.0)]
     # at zero slip angle the model's Fy is 0 by symmetry; a measured |Fy| > 1 N there is the rig's, not a slip's
-    symmetric = [(n, c) for n, c, b in wrong if c == "Fy" and b == 0.0]
-    others = [(n, c, b) for n, c, b in wrong if (n, c) not in symmetric]
-    print(f"wrong sign where |F_meas| > 1 N: {len(others)} (trial, force, beta): {others}; and {len(symmetric)} "
-          "Fy at beta 0, where the model's Fy is 0 by symmetry")
+    symmetric = [w for w in wrong if w[1] == "Fy" and w[0]["beta_deg"] == 0.0]
+    others = [w for w in wrong if w not in symmetric]
+    print(f"wrong sign where |F_meas| > 1 N: {len(others)}; and {len(symmetric)} Fy at beta 0, where the model's Fy "
+          "is 0 by symmetry")
+    for t, c, predicted in others:
+        print(f"  trial {int(t['trial']):>3} {c} beta {t['beta_deg']:>4g} deg slip {t['slip_travel']:+.2f}: measured "
+              f"{t[f'{c}_N']:+7.2f} N, FMU {predicted:+7.2f} N")
     print(f"largest change of Fx, Fy over the last second (or two steps) of a run: "
           f"{max(r['unsteady'] for r in results):.2e} N")
     print("sinkage trend (mean per slip angle, mm): measured (source, includes its offset) / predicted")
