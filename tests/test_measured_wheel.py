@@ -6,6 +6,8 @@ rim speed omega R; the source's slip is (omega R - V) / max(omega R, V).
 """
 
 import math
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -62,6 +64,24 @@ def test_a_wheel_rolling_at_the_travel_speed_at_a_slip_angle_is_held_back(wheel,
     # measured: Fx = -4.7 N at 30 deg and -5.5 N at 60 deg with omega R = V (the source's slip 0), although omega R
     # exceeds v_x there (Wong slip 0.13 and 0.5): the lateral slide resists, the longitudinal slip does not pull
     assert wheel.at_load(22.0, rig_point(beta, 0.0)).Fx < 0.0
+
+
+def test_a_wheel_with_small_driving_slip_at_60_deg_is_still_held_back(wheel):
+    # measured: Fx = -2.9 N at 60 deg with the source's slip 0.23 (omega R = 1.3 V, Wong slip 0.61). D29: the rear
+    # region grows with the slip against the total travel speed, not with the Wong slip, so this wheel does not get
+    # the rear region (and its forward push) of a wheel digging at 61 % slip; before D29 the fitted soil gave +0.6 N
+    assert wheel.at_load(21.0, rig_point(60.0, 0.23)).Fx < 0.0
+
+
+def test_the_rear_region_of_a_wheel_rolling_at_its_travel_speed_does_not_grow_with_the_slip_angle(fitted):
+    # D29: omega R = V at 60 deg is a Wong slip of 0.5, but no slip against the travel: the rear region is the
+    # free-rolling one; a locked wheel's is the same at every slip angle (90 deg included, where v_x = 0)
+    free = [fitted.at_load(21.0, rig_point(beta, 0.0)) for beta in (0.0, 60.0)]
+    ratio = [-(st.exit_angle + fitted.soil.exit_angle) / st.entry_angle for st in free]
+    assert ratio == pytest.approx([fitted.soil.exit_ratio_0] * 2, abs=1e-9)
+    locked = [fitted.at_load(21.0, rig_point(beta, -1.0)) for beta in (30.0, 90.0)]
+    ratio = [-(st.exit_angle + fitted.soil.exit_angle) / st.entry_angle for st in locked]
+    assert ratio[1] == pytest.approx(ratio[0], rel=0.02) and ratio[0] > 0.0
 
 
 def test_fx_at_90_deg_rises_with_spin_to_well_above_the_straight_ahead_traction(fitted):
@@ -165,3 +185,35 @@ def test_the_fmu_carries_a_locked_wheel_sliding_sideways_in_load_mode(fmu_path):
         assert fz == pytest.approx(19.3, rel=1e-6) and fy > 0.5 * fz and abs(fx) < fy
     finally:
         inst.close()
+
+
+def test_the_fit_script_models_what_the_fmu_returns_for_a_rig_trial(fmu_path):
+    # benchmarks/fit_cmu_sand.py fits the soil to the steady state the FMU settles to in load mode. The locked wheel
+    # at 90 deg (v_x = 0, omega = 0) was the exception: the FMU fades Fx with the longitudinal motion (docs/fmu.md,
+    # below low_speed), so it returns 0 there, while the fit took the steady core's -16 N at the slip 0 / low_speed
+    # that pose is regularised to. The fit now applies the same fade
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import fit_cmu_sand
+
+    soil = load_soil("cmu_sand_fitted")
+    for beta, source_slip, load in ((90.0, -1.0, 20.9), (60.0, 0.23, 20.2), (0.0, -0.5, 23.0)):
+        point = rig_point(beta, source_slip)
+        b = math.radians(beta)
+        roll = V / (1.0 - source_slip) if source_slip >= 0.0 else V * (1.0 + source_slip)
+        trial = {"v_x_m_s": 0.0 if beta == 90.0 else V * math.cos(b), "v_y_m_s": -V * math.sin(b),
+                 "omega_rad_s": roll / 0.058, "Fz_N": load}
+        posed = fit_cmu_sand.operating_point(trial, 0.058)
+        assert (posed.slip_ratio, posed.lateral_slip) == (point.slip_ratio, point.lateral_slip)
+        fx_fit, fy_fit, _ = fit_cmu_sand.predict(soil, [trial])[0]
+        inst = Instance(fmu_path, parameters={
+            "contact_mode": "load", "soil_file": "cmu_sand_fitted", "tire_file": "cmu_k10_smooth_wheel",
+            "low_speed": LOW_SPEED, "tire__relaxation_length_x": 0.01, "tire__relaxation_length_y": 0.01,
+            "tire__bulldozing_length": 0.01, "wheel__z": 0.0, "wheel__vx": trial["v_x_m_s"],
+            "wheel__vy": trial["v_y_m_s"], "wheel__omega": trial["omega_rad_s"], "wheel__Fz": load}).initialise()
+        try:
+            for _ in range(120):
+                assert inst.step(0.1) == 0
+            fx, fy = inst.get("Fx", "Fy")
+        finally:
+            inst.close()
+        assert fx == pytest.approx(fx_fit, abs=5e-3) and fy == pytest.approx(fy_fit, abs=5e-3), (beta, source_slip)

@@ -8,7 +8,7 @@ s = 1 - V/(omega R) in [0, 1], braking s = omega R / V - 1 in [-1, 0). Slip angl
 
 The integral runs over Gauss-Legendre nodes on the front region [theta_m, theta_top] and the
 rear region [theta_r, theta_m] (from -theta_top at a slip angle, for the rear sidewall: D26). The Wong-Reece rear
-stress (ref. 4.1, Chan eq. 4.15) is the front profile at the mapped angle. Decisions D8, D16, D24-D28 are in
+stress (ref. 4.1, Chan eq. 4.15) is the front profile at the mapped angle. Decisions D8, D16, D24-D29 are in
 docs/physics.md. The integral runs in C (contact_kernel.c through native.py) where it compiled, else in numpy
 (``integrate_numpy``, also the reference the C is tested against).
 """
@@ -24,7 +24,7 @@ import numpy as np
 from . import native as native_core
 from .native import kernel as native_kernel
 from .parameters import Soil, Tire
-from .soil_response import PressureSinkage, sinkage_modulus, slip_exponent
+from .soil_response import PressureSinkage, sinkage_modulus, slip_exponent, total_slip
 from .specs import SETTING_SPECS, check_value
 
 MAX_LATERAL_SLIP = 1e6  # |v_y| / max(omega R, v_x): a wheel sliding sideways that neither rolls nor travels
@@ -242,8 +242,10 @@ class ContactModel:
         # sunk wheel (a wheel sunk to or past its axle stays evaluable, its load capacity grows with depth)
         theta_top = min(theta_f, 0.5 * math.pi)
         # D24: rear contact region, Chan's fixed exit angle plus Ding et al.'s theta_r / theta_f = e_0 + e_1 s, read
-        # with |s| as the theta_m law (D5): the rear region grows (e_1 > 0) in driving and in braking alike
-        ratio = max(soil.exit_ratio_0 + soil.exit_ratio_1 * abs(s), 0.0)
+        # with |s| as the theta_m law (D5): the rear region grows (e_1 > 0) in driving and in braking alike. D29: the
+        # slip there is Pavlov & Johnson's, against the total travel speed V (their exit-angle law), as in the
+        # slip-sinkage: abs(s) at zero slip angle; a wheel rolling at omega R = V at a slip angle digs no rear region
+        ratio = max(soil.exit_ratio_0 + soil.exit_ratio_1 * total_slip(s, q), 0.0)
         theta_r = -min(soil.exit_angle + ratio * theta_f, theta_top)
         theta_m = peak_fraction * theta_top
 
@@ -312,12 +314,12 @@ class ContactModel:
 
         # lateral bulldozing on the leading in-ground sidewall, opposing the lateral slip (decisions D8, D24):
         # the passive wedge is mobilised by the sidewall's sideways displacement into the soil beside it since the
-        # wheel reached it, (x_f - x) |v_y| / v_x (the face is the disk, which the spin does not renew), with the
-        # lateral shear law (Janosi-Hanamoto, K_y); the face spans the depths from d_top (the disk's upper edge,
-        # below the surface only when the hub is) to d_bottom at each x
+        # wheel reached it, (x_f - x) |v_y| / v_x, or since the disk point entered the soil if that is shorter (D27),
+        # with the lateral shear law (Janosi-Hanamoto, K_y); the face spans the depths from d_top (the disk's upper
+        # edge, below the surface only when the hub is) to d_bottom at each x
         d_bottom = np.maximum(r * cos_t - hub_height, 0.0)
         d_top = np.minimum(np.maximum(-hub_height - r * cos_t, 0.0), d_bottom)
-        # D27: the face's in-plane slip velocity against the soil beside it, at the depth of the passive wedge's
+        # D28: the face's in-plane slip velocity against the soil beside it, at the depth of the passive wedge's
         # resultant (2/3 of the face depth): (v_x - omega z_a, -omega x), z_a below the axle, in units of
         # max(omega R, v_x)
         z_a = np.maximum(hub_height + (2.0 / 3.0) * d_bottom, 0.0)
@@ -327,10 +329,13 @@ class ContactModel:
         if q == 0.0:
             mobilised = np.zeros_like(theta)
         else:
-            # D27: soil stays against a point of the face for the time the face takes to pass it, the faster of the
-            # wheel's travel and the face's own sweep (a spinning face drags the soil beside it away, as the rim
-            # renews the soil under it, D24); the sideways push over that time mobilises the passive wedge
-            pushed = np.maximum(x_top - x, 0.0) * abs(q) / np.maximum(np.maximum(np.abs(slide_x), travel), 1e-300)
+            # D27: soil stays against a point of the face for the shorter of two times, the rim's contact-time rule
+            # (D24): since the wheel's front passed it, (x_top - x)/v_x, and since that point of the disk entered
+            # the soil, R (theta_f - theta)/(omega R) (a spinning face drags the soil beside it away, as the rim
+            # renews the soil under it); the sideways push over that time mobilises the passive wedge
+            since_front = np.maximum(x_top - x, 0.0) / max(travel, 1e-300)
+            since_entry = R * (theta_f - theta) / max(roll, 1e-300)
+            pushed = abs(q) * np.minimum(since_front, since_entry)
             mobilised = -np.expm1(-pushed / soil.K_y)
         mobilised = mobilised * side_share  # behind the exit point, only where the rear meets uncompacted soil
         q_g = self.bulldoze_gamma * (d_bottom * d_bottom - d_top * d_top) * mobilised

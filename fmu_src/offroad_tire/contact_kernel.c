@@ -5,7 +5,7 @@
  * Same equations, same order of operations and the same iterations as the Python versions (kept as the fallback
  * and as the reference of tests/test_contact_kernel.py: ContactModel.integrate_numpy, SteadyTire.solve_height and
  * solve_load with native=False); the comments of contact.py say where each line comes from
- * (ref. 4.1, 4.3 b, 8.5, seed 000 eq. 2.4, decisions D8, D9, D24-D28 of docs/physics.md). Plain C99 and libm,
+ * (ref. 4.1, 4.3 b, 8.5, seed 000 eq. 2.4, decisions D8, D9, D24-D29 of docs/physics.md). Plain C99 and libm,
  * no fast-math: the build keeps IEEE semantics so that the results agree with numpy to rounding.
  */
 #include <math.h>
@@ -76,12 +76,14 @@ int contact_kernel(const double *model, const double *u, const double *w_half, i
     const law_t law = {law_k, law_n, law_memory, law_rut, law_k_u};
 
     double theta_top = theta_f < HALF_PI ? theta_f : HALF_PI;
-    double ratio = model[M_EXIT_0] + model[M_EXIT_1] * fabs(s);
+    double roll = s >= 0.0 ? 1.0 : 1.0 + s, travel = s >= 0.0 ? 1.0 - s : 1.0;
+    /* D29: the exit ratio grows with the slip against the total travel speed V (soil_response.total_slip) */
+    double speed = hypot(travel, fabs(q)), total_slip = fabs(roll - speed) / (roll > speed ? roll : speed);
+    double ratio = model[M_EXIT_0] + model[M_EXIT_1] * total_slip;
     ratio = ratio > 0.0 ? ratio : 0.0;
     double rear_extent = model[M_EXIT_ANGLE] + ratio * theta_f;
     double theta_r = -(rear_extent < theta_top ? rear_extent : theta_top);
     double theta_m = peak_fraction * theta_top;
-    double roll = s >= 0.0 ? 1.0 : 1.0 + s, travel = s >= 0.0 ? 1.0 - s : 1.0;
     double theta_lo = q == 0.0 ? theta_r : -theta_top;
     /* one Gauss rule per region (contact.py): front, rear in the rut, behind the exit point (sidewall only) */
     double span[3] = {theta_top - theta_m, theta_m - theta_r, theta_r - theta_lo};
@@ -148,9 +150,10 @@ int contact_kernel(const double *model, const double *u, const double *w_half, i
         double slide_x = travel - roll * z_a / R, slide_z = -roll * x / R;
         double slide = sqrt(slide_x * slide_x + slide_z * slide_z);
         double mobilised = 0.0;
-        if (q != 0.0) { /* D27: soil stays against the face for the time the faster of travel and sweep takes */
-            double renewal = fabs(slide_x) > travel ? fabs(slide_x) : travel;
-            double pushed = (x_top - x > 0.0 ? x_top - x : 0.0) * abs_q / (renewal > 1e-300 ? renewal : 1e-300);
+        if (q != 0.0) { /* D27: soil stays against a face point for the shorter of the travel and sweep times */
+            double t_travel = (x_top - x > 0.0 ? x_top - x : 0.0) / (travel > 1e-300 ? travel : 1e-300);
+            double t_sweep = R * (theta_f - theta) / (roll > 1e-300 ? roll : 1e-300);
+            double pushed = abs_q * (t_travel < t_sweep ? t_travel : t_sweep);
             mobilised = -expm1(-pushed / K_y);
         }
         mobilised *= side_share;

@@ -29,6 +29,14 @@ def slip_parts(slip_ratio: float, lateral_slip: float = 0.0) -> tuple[float, flo
     return max(roll - v, 0.0) / ref, max(v - roll, 0.0) / ref, (q / v if v > 0.0 else 0.0)
 
 
+def total_slip(slip_ratio: float, lateral_slip: float = 0.0) -> float:
+    """abs(omega R - V) / max(omega R, V) with V the total travel speed: Pavlov & Johnson's slip (the digging plus the
+    skidding part of ``slip_parts``), the slip of the exit-angle law (D29). abs(s) at zero slip angle, 1 for a locked
+    wheel at any slip angle (90 deg included), 0 for a wheel whose rim speed equals its travel speed."""
+    dig, skid, _ = slip_parts(slip_ratio, lateral_slip)
+    return dig + skid
+
+
 def slip_exponent(soil: Soil, slip_ratio: float, lateral_slip: float = 0.0, aspect: float = 1.0) -> float:
     """Pressure-sinkage exponent under slip (ref. 6, seed 000 Table 3 n0, n1; decisions D6, D24).
 
