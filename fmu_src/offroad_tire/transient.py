@@ -48,6 +48,7 @@ class TransientState:
     normal_load: float = 0.0  # last step's Fz (N): bounds the carcass wind-up (D23)
     carcass_force: float = 0.0  # spring force of the longitudinal deflection state, W frame (N): carcass.py
     carcass_lever: float = 0.0  # lever that turns the state's force into M_y (m): carcass.torque_lever
+    contact_slip: float = 0.0  # slip of the contact's stress field with the deflection state (travel frame)
 
     def copy(self) -> "TransientState":
         # every field is a number, a bool or a tuple: a shallow copy of the instance dict is a full copy, at a
@@ -163,7 +164,21 @@ class TransientTire(TireModel):
             # D22: slip-sinkage develops as fresh soil passes under the slipping tire, over one contact length
             st.sinkage_slip = relaxed(st.sinkage_slip, st.slip_ratio, rate, span)
         slip_angle = direction * math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))  # in the frame of travel
-        slip = slip_target if deflection_state else st.slip_ratio
+        slip = st.slip_ratio
+        if deflection_state:
+            # the contact's stress field (Fz at a fixed height, sinkage, M_y) sees the kinematic slip from low_speed
+            # up; below it the slip relaxed over rolled distance, over a length growing to relaxation_length_x at
+            # rest: what the last rolled distance built. Near rest the kinematic slip of a wheel dithering about
+            # zero spin jumps between -1 and +1, and the normal stress with it (Fz at a fixed height by 60 % on the
+            # default sand): taken at once it stepped the hub load and the torque over the brake torque from step
+            # to step (the lock-unlock chatter of issue 14). The force target keeps the kinematic slip (below)
+            rolling = max(v_x, abs(roll_x))
+            if first or rolling >= self.low_speed:
+                st.contact_slip = slip_target
+            else:
+                st.contact_slip = relaxed(st.contact_slip, slip_target, rolling * dt,
+                                          tire.relaxation_length_x * (1.0 - rolling / self.low_speed))
+            slip = st.contact_slip
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
         key = self.terrain.key(w.x, w.y)
@@ -203,7 +218,14 @@ class TransientTire(TireModel):
         Mx = (state.Mx - bull_mx + st.bulldozing_Mx) * fade
         Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
         if deflection_state:
-            Fx, My = self._longitudinal(st, state, direction, slip, v_x, roll_x, dt, first)
+            kinematic = state.Fx
+            if slip != slip_target:  # the steady force at the kinematic slip, carried by the contact's load
+                kin = self.steady.solve_height(
+                    tire.unloaded_radius - st.load_depth if self.mode == "load" else height,
+                    OperatingPoint(slip_target, slip_angle, memory, w.inflation_pressure, point.sinkage_slip,
+                                   point.lateral_slip))
+                kinematic = kin.Fx * state.Fz / kin.Fz if kin.Fz > 0.0 else 0.0
+            Fx, My = self._longitudinal(st, state, kinematic, direction, slip_target, v_x, roll_x, dt, first)
         else:  # the low-speed fade, with the longitudinal motion only: a wheel sliding purely sideways has no Fx
             fade_x = min(1.0, max(v_x, abs(roll_x)) / v_min)
             Fx, My = direction * state.Fx * fade_x, direction * state.My * fade_x
@@ -231,9 +253,11 @@ class TransientTire(TireModel):
                                math.atan2(v_lat, max(abs(v_long), v_min)), passes,
                                max(memory, st.cell_sinkage), direction)
 
-    def _longitudinal(self, st: TransientState, state, direction: int, slip: float, v_x: float, roll_x: float,
-                      dt: float, first: bool) -> tuple[float, float]:
-        """Fx and My (W frame) from the deflection state riding on the soil shear (carcass.py, issue 14)."""
+    def _longitudinal(self, st: TransientState, state, kinematic: float, direction: int, slip: float, v_x: float,
+                      roll_x: float, dt: float, first: bool) -> tuple[float, float]:
+        """Fx and My (W frame) from the deflection state riding on the soil shear (carcass.py, issue 14).
+        ``state`` is the contact at the contact slip, ``kinematic`` the steady force (travel frame) at the
+        kinematic slip ``slip``: the same number from low_speed up."""
         soil, tire = self.soil, self.tire
         rolling = max(v_x, abs(roll_x))
         weight = carcass.slip_weight(rolling, carcass.STANDSTILL_SPEED)
@@ -241,7 +265,7 @@ class TransientTire(TireModel):
                                          tire.width * state.contact_length, state.Fz)
         slip_stiffness = carcass.soil_slip_stiffness(limit, state.contact_length, soil.K_x)
         # the steady model's force at the kinematic slip
-        target = direction * carcass.kinematic_force(state.Fx, slip, slip_stiffness, weight)
+        target = direction * carcass.kinematic_force(kinematic, slip, slip_stiffness, weight)
         stiffness = carcass.series_stiffness(tire.longitudinal_stiffness, limit / soil.K_x)
         if first:  # a model starts settled
             st.carcass_force = target
@@ -251,11 +275,12 @@ class TransientTire(TireModel):
                                                carcass.secant_slip_stiffness(target, slip, slip_stiffness),
                                                rolling + carcass.STANDSTILL_SPEED, stiffness,
                                                tire.longitudinal_stiffness, damping, dt)
-        # the force the state adds to the kinematic one turns the wheel with the lever of the steady force
+        # the force the state adds to the contact's steady force turns the wheel with the lever of that force
+        contact = direction * weight * state.Fx
         torque = direction * weight * state.My
-        st.carcass_lever = carcass.torque_lever(st.carcass_lever or state.rolling_radius, target, torque,
+        st.carcass_lever = carcass.torque_lever(st.carcass_lever or state.rolling_radius, contact, torque,
                                                 tire.unloaded_radius)
-        return Fx, torque - st.carcass_lever * (Fx - target)
+        return Fx, torque - st.carcass_lever * (Fx - contact)
 
     # --- state as data ------------------------------------------------------------------------
     def to_data(self) -> dict:
@@ -263,7 +288,7 @@ class TransientTire(TireModel):
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
                           st.initialised, st.load_depth, st.sinkage_slip, st.contact_length, st.normal_load,
-                          st.carcass_force, st.carcass_lever],
+                          st.carcass_force, st.carcass_lever, st.contact_slip],
                 "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
@@ -271,6 +296,6 @@ class TransientTire(TireModel):
         cell = s[6]
         state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
                                float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]), float(s[12]),
-                               *(float(v) for v in s[13:15]))
+                               *(float(v) for v in s[13:16]))
         self.terrain.from_data(data["terrain"])  # parses all cells before it replaces them
         self.state = state
