@@ -41,14 +41,18 @@ def test_finding_7_fx_keeps_its_sign_for_a_tiny_vx_sign_change(fmu_path):
             x += 4.167 * dt
             inst.set(wheel__x=x, wheel__z=0.35, wheel__vx=4.167, wheel__omega=5.21)
             inst.step(dt)
+        forces = []
         for _ in range(10):
             inst.set(wheel__vx=0.005, wheel__omega=0.26)
             inst.step(dt)
-        before = inst.get("Fx")
+            forces.append(inst.get("Fx"))
+        before = forces[-1]
         inst.set(wheel__vx=-0.005)
         inst.step(dt)
         after = inst.get("Fx")
-        assert before < -500.0 and after < 0.0
-        assert abs(after - before) < 0.2 * abs(before)
+        assert before < -300.0 and after < 0.0  # was -2221 N, then +2221 N
+        # the jump is the damper's share of the target's change, small against the force of the 10 ms before
+        # (the force is on its way from braking to driving: the wheel turns faster than it travels)
+        assert abs(after - before) < 0.2 * max(abs(f) for f in forces)
     finally:
         inst.close()

@@ -143,9 +143,10 @@ def test_finding_7_no_sign_flip_for_a_tiny_vx_sign_change(name):
     assert before[-1] != 0.0
     assert math.copysign(1.0, after[0]) == math.copysign(1.0, before[-1])  # the flip was -2221 N -> +2221 N
     # the state carries the force; only the damper's share d / (d + G) of the kinematic force's change passes at
-    # once (12 % of the force here for the terramechanics model, where that change is the whole -F(+0.95) to
-    # +F(-1) of the turned frame of travel)
-    assert abs(after[0] - before[-1]) < 0.2 * abs(before[-1])
+    # once (for the terramechanics model that change is the whole -F(+0.95) to +F(-1) of the turned frame of
+    # travel: 114 N of 3600 N). Bounded against the force of the 10 ms before the flip: the force is on its way from
+    # braking to driving (the wheel turns faster than it travels), so its last value may be near zero
+    assert abs(after[0] - before[-1]) < 0.2 * max(abs(f) for f in before)
 
 
 @pytest.mark.parametrize("name", list(MODELS))

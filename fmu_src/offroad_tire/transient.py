@@ -25,6 +25,10 @@ __all__ = ["INPUT_RANGES", "TerrainMemory", "TransientResult", "TransientState",
 
 # field -> (low, high, unit) of the WheelInputs with a range (specs.INPUT_SPECS); every field must be finite. The FMU
 # declares the same ranges for its inputs from this table (fmu_src/OffroadTire.py).
+# slip difference (kinematic - relaxed) below which the contact's steady force stands for the force at the kinematic
+# slip (no second steady solve): the force error is at most the slip stiffness times this, 0.2 % of F_lim on sand
+KINEMATIC_SLIP_TOLERANCE = 1e-3
+
 INPUT_RANGES = {name: (spec.low, spec.high, spec.unit) for name, spec in INPUT_SPECS.items()
                 if math.isfinite(spec.low + spec.high)}
 
@@ -48,7 +52,6 @@ class TransientState:
     normal_load: float = 0.0  # last step's Fz (N): bounds the carcass wind-up (D23)
     carcass_force: float = 0.0  # spring force of the longitudinal deflection state, W frame (N): carcass.py
     carcass_lever: float = 0.0  # lever that turns the state's force into M_y (m): carcass.torque_lever
-    contact_slip: float = 0.0  # slip of the contact's stress field with the deflection state (travel frame)
 
     def copy(self) -> "TransientState":
         # every field is a number, a bool or a tuple: a shallow copy of the instance dict is a full copy, at a
@@ -164,21 +167,10 @@ class TransientTire(TireModel):
             # D22: slip-sinkage develops as fresh soil passes under the slipping tire, over one contact length
             st.sinkage_slip = relaxed(st.sinkage_slip, st.slip_ratio, rate, span)
         slip_angle = direction * math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))  # in the frame of travel
+        # the steady solve (the contact's stress field: Fz at a fixed height, sinkage, M_y) takes the slip relaxed over
+        # rolled distance with either dynamics; with the deflection state the force target below takes the
+        # kinematic slip near rest (issue 14)
         slip = st.slip_ratio
-        if deflection_state:
-            # the contact's stress field (Fz at a fixed height, sinkage, M_y) sees the kinematic slip from low_speed
-            # up; below it the slip relaxed over rolled distance, over a length growing to relaxation_length_x at
-            # rest: what the last rolled distance built. Near rest the kinematic slip of a wheel dithering about
-            # zero spin jumps between -1 and +1, and the normal stress with it (Fz at a fixed height by 60 % on the
-            # default sand): taken at once it stepped the hub load and the torque over the brake torque from step
-            # to step (the lock-unlock chatter of issue 14). The force target keeps the kinematic slip (below)
-            rolling = max(v_x, abs(roll_x))
-            if first or rolling >= self.low_speed:
-                st.contact_slip = slip_target
-            else:
-                st.contact_slip = relaxed(st.contact_slip, slip_target, rolling * dt,
-                                          tire.relaxation_length_x * (1.0 - rolling / self.low_speed))
-            slip = st.contact_slip
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
         key = self.terrain.key(w.x, w.y)
@@ -218,8 +210,11 @@ class TransientTire(TireModel):
         Mx = (state.Mx - bull_mx + st.bulldozing_Mx) * fade
         Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
         if deflection_state:
+            # the target of the state is the steady force at the kinematic slip; the contact's stress field follows
+            # the relaxed slip. Where they differ (a transient: braking onset, lock-up, a stop) a second solve at the
+            # kinematic slip gives the force, carried by the contact's load
             kinematic = state.Fx
-            if slip != slip_target:  # the steady force at the kinematic slip, carried by the contact's load
+            if abs(slip_target - slip) > KINEMATIC_SLIP_TOLERANCE:
                 kin = self.steady.solve_height(
                     tire.unloaded_radius - st.load_depth if self.mode == "load" else height,
                     OperatingPoint(slip_target, slip_angle, memory, w.inflation_pressure, point.sinkage_slip,
@@ -288,7 +283,7 @@ class TransientTire(TireModel):
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
                           st.initialised, st.load_depth, st.sinkage_slip, st.contact_length, st.normal_load,
-                          st.carcass_force, st.carcass_lever, st.contact_slip],
+                          st.carcass_force, st.carcass_lever],
                 "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
@@ -296,6 +291,6 @@ class TransientTire(TireModel):
         cell = s[6]
         state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
                                float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]), float(s[12]),
-                               *(float(v) for v in s[13:16]))
+                               *(float(v) for v in s[13:15]))
         self.terrain.from_data(data["terrain"])  # parses all cells before it replaces them
         self.state = state
