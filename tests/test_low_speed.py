@@ -237,3 +237,59 @@ def test_the_conductance_is_the_secant_of_the_steady_force():
     # Rill's / Chrono's TMeasy F/s: the initial slope near zero slip, F / s once the force saturates
     assert carcass.secant_slip_stiffness(100.0, 0.001, 9000.0) == 9000.0
     assert carcass.secant_slip_stiffness(-2000.0, -1.0, 9000.0) == pytest.approx(2000.0)
+
+
+def side_park(name: str, grade: float, seconds: float, tire_dynamics: str = "deflection", dt: float = 1e-3):
+    """A wheel carrying MASS on a side slope tilting from level to ``grade`` over 2 s (load mode, Fz = m g cos, the
+    hub integrated sideways under m g sin); its lateral positions once per second and the last Fy."""
+    model = make_tire_model(name, TIRE, SOIL, mode="load", tire_dynamics=tire_dynamics)
+    y = v = 0.0
+    positions, result = [0.0], None
+    for i in range(round(seconds / dt)):
+        theta = math.atan(grade * min(1.0, (i + 1) * dt / 2.0))
+        result = model.step(WheelInputs(y=y, z=0.4, vy=v, load=MASS * G * math.cos(theta)), dt)
+        v += (G * math.sin(theta) + result.state.Fy / MASS) * dt
+        y += v * dt
+        if (i + 1) % round(1.0 / dt) == 0:
+            positions.append(y)
+    return positions, result.state.Fy
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_a_parked_wheel_holds_on_a_15_percent_side_slope(name):
+    """The lateral deflection state: after settling (a few mm to 2 cm of carcass and soil deflection) the wheel
+    creeps less than 1 mm in 10 s and carries the slope force; with the fade it slides on (10-27 cm in 10 s)."""
+    y, fy = side_park(name, 0.15, 20.0)
+    assert 0.0 < y[10] < 0.05
+    assert y[20] - y[10] < 1e-3
+    assert fy == pytest.approx(-MASS * G * math.sin(math.atan(0.15)), abs=5.0)
+    faded, _ = side_park(name, 0.15, 12.0, tire_dynamics="fade")
+    assert faded[12] - faded[2] > 0.05  # the failure the state cures
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_the_lateral_force_is_continuous_through_zero_speed(name):
+    """A wheel at 5 deg slip angle, rolling, its speed swept smoothly from +0.5 through zero to -0.5 m/s: Fy has no
+    jump larger than what the sweep itself produces in a step (with the fade it vanished within 0.1 mm/s)."""
+    model = make_tire_model(name, TIRE, SOIL, mode="load", tire_dynamics="deflection")
+    dt, x, y, forces = 1e-3, 0.0, 0.0, []
+    for i in range(2001):
+        v = 0.5 * math.cos(math.pi * i / 2000)
+        x, y = x + v * dt, y + v * math.tan(math.radians(5.0)) * dt
+        w = WheelInputs(x=x, y=y, z=0.4, vx=v, vy=v * math.tan(math.radians(5.0)), omega=v / TIRE.unloaded_radius,
+                        load=MASS * G)
+        forces.append(model.step(w, dt).state.Fy)
+    jumps = [abs(b - a) for a, b in zip(forces, forces[1:])]
+    assert all(math.isfinite(f) for f in forces)
+    assert max(abs(f) for f in forces) > 100.0
+    assert max(jumps[100:]) < 0.05 * max(abs(f) for f in forces)
+
+
+def test_the_lateral_state_round_trips():
+    model = make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="deflection")
+    model.step(WheelInputs(z=HEIGHT, vx=2.0, vy=0.2, omega=5.0), 1e-3)
+    model.step(WheelInputs(x=0.002, z=HEIGHT, vx=2.0, vy=0.3, omega=5.0), 1e-3)
+    assert model.state.lateral_force != 0.0
+    other = make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="deflection")
+    other.from_data(model.to_data())
+    assert other.state == model.state

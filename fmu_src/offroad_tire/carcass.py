@@ -134,3 +134,17 @@ def advance(spring_force: float, target_force: float, slip_stiffness: float, nor
     # S' = c (F_kin - S) / (d + G): a first-order lag of S towards F_kin, solved exactly
     spring_force = target_force + (spring_force - target_force) * math.exp(-dt * stiffness / resist)
     return spring_force, spring_force + damping * (target_force - spring_force) / resist
+
+
+def deflect(spring_force: float, steady_force: float, slip: float, slip_stiffness: float, weight: float,
+            normalising_speed: float, loading_stiffness: float, unloading_stiffness: float, damping: float,
+            dt: float, first: bool) -> tuple[float, float, float]:
+    """One step of a deflection state from the steady model's force at the kinematic slip (either axis, one sign
+    convention: F ~ C_s s near zero slip): (new spring force, force on the wheel, the target). A model starts
+    settled (``first``)."""
+    target = kinematic_force(steady_force, slip, slip_stiffness, weight)
+    if first:
+        spring_force = target
+    spring_force, force = advance(spring_force, target, secant_slip_stiffness(target, slip, slip_stiffness),
+                                  normalising_speed, loading_stiffness, unloading_stiffness, damping, dt)
+    return spring_force, force, target

@@ -104,10 +104,25 @@ class EmpiricalTire(TireModel):
                                 rolling + carcass.STANDSTILL_SPEED, c, c, damping, dt)
         return x, Fx, target
 
+    def _lateral_deflection(self, y: float, k: Kinematics, net: float, force_of_tan, dt: float,
+                            first: bool) -> tuple[float, float]:
+        """(new spring force, Fy in W) of the shared lateral deflection state (carcass.py) for the travel-frame
+        lateral force ``net`` at the kinematic slip angle; ``force_of_tan`` is the model's lateral force as a
+        function of tan(alpha), for the slip stiffness. The carcass alone is the spring (no soil shear)."""
+        rise = force_of_tan(0.02) - force_of_tan(-0.02)
+        c = self.tire.lateral_stiffness
+        damping = carcass.standstill_damping(self.tire.lateral_damping, c, k.Fz, math.hypot(k.v_x, k.v_y),
+                                              abs(k.roll), self.low_speed)
+        y, Fy, _ = carcass.deflect(y, k.direction * net, math.copysign(1.0, rise) * k.direction * k.tan_alpha,
+                                   abs(rise) / 0.04, k.fade, k.v_x + carcass.STANDSTILL_SPEED, c, c, damping, dt,
+                                   first)
+        return y, Fy
+
     # --- output -------------------------------------------------------------------------------
     def _result(self, w: WheelInputs, k: Kinematics, slip_ratio: float, *, gross: float, resistance: float,
                 lateral: float, lateral_resistance: float, Mz: float, contact_length: float,
-                out_of_range: bool = False, longitudinal: tuple[float, float] | None = None) -> TransientResult:
+                out_of_range: bool = False, longitudinal: tuple[float, float] | None = None,
+                lateral_force: float | None = None) -> TransientResult:
         """Travel-frame forces to the W-frame result. Fx = gross - resistance; lateral resistance is part of Fy.
 
         The forces act at the contact centre, the loaded radius below the wheel centre: My = -r Fx_gross (the
@@ -115,12 +130,13 @@ class EmpiricalTire(TireModel):
         Mx = r Fy. As in ``TransientTire``, gross_traction, compaction_resistance and lateral_shear_force stay in
         the frame of travel; bulldozing_force (here the lateral resistance) is turned with Fy. ``longitudinal``:
         (Fx in W, its kinematic target in W) from ``_deflection``; the difference acts at the contact.
+        ``lateral_force``: Fy in W from ``_lateral_deflection`` (it replaces the faded lateral force).
         """
         d, f = k.direction, k.fade
         r = self.tire.unloaded_radius - k.deflection
         Fx_w, target = longitudinal if longitudinal is not None else (d * (gross - resistance) * f,) * 2
         wx = carcass.slip_weight(max(k.v_x, abs(k.roll)), carcass.STANDSTILL_SPEED) if longitudinal is not None else f
-        Fy = (lateral + lateral_resistance) * f
+        Fy = (lateral + lateral_resistance) * f if lateral_force is None else d * lateral_force
         state = ContactState(
             Fx=Fx_w, Fy=d * Fy, Fz=k.Fz, Mx=d * r * Fy, My=-d * r * gross * wx - r * (Fx_w - target), Mz=Mz * f,
             sinkage=0.0, entry_angle=0.0, exit_angle=0.0, max_stress_angle=0.0, max_normal_stress=0.0,

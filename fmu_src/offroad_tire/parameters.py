@@ -85,6 +85,9 @@ TIRE_SPECS: dict[str, Spec] = {
                                    350e3),
     "longitudinal_damping": Spec("N.s/m", 0.0, 1e6, "longitudinal carcass damping d_x (TMeasy first-order dynamics)",
                                  4000.0),
+    # issue 14: the lateral deflection state (carcass.py); defaults are SUV-size estimates
+    "lateral_stiffness": Spec("N/m", 1e3, 1e8, "lateral carcass stiffness c_y (TMeasy first-order dynamics)", 170e3),
+    "lateral_damping": Spec("N.s/m", 0.0, 1e6, "lateral carcass damping d_y (TMeasy first-order dynamics)", 4000.0),
 }
 
 
@@ -217,6 +220,8 @@ class Tire:
     source: str = ""
     longitudinal_stiffness: float = 350e3
     longitudinal_damping: float = 4000.0
+    lateral_stiffness: float = 170e3
+    lateral_damping: float = 4000.0
 
     @classmethod
     def create(cls, name: str, values: dict[str, float], *, source: str = "", owner: str | None = None) -> "Tire":

@@ -153,7 +153,7 @@ class SandMFTire(EmpiricalTire):
     def __init__(self, tire: Tire, soil: Soil | None = None, *, mode: str = "kinematic", low_speed: float = 0.05,
                  vertical_stiffness: float | None = None):
         super().__init__(tire, soil, mode=mode, low_speed=low_speed, vertical_stiffness=vertical_stiffness)
-        self.state = {"slip": 0.0, "tan_alpha": 0.0, "initialised": False, "carcass_force": 0.0}
+        self.state = {"slip": 0.0, "tan_alpha": 0.0, "initialised": False, "carcass_force": 0.0, "lateral_force": 0.0}
         self.out_of_range_seen = False  # latched: the FMU warns once
 
     def _advance(self, st: dict, w: WheelInputs, dt: float, commit: bool) -> TransientResult:
@@ -167,8 +167,9 @@ class SandMFTire(EmpiricalTire):
             st.update(slip=slip_target, tan_alpha=k.tan_alpha, initialised=True)
         else:
             rate = (max(k.v_x, abs(k.roll)) + v_min) * dt  # as TransientTire
-            st["tan_alpha"] = relaxed(st["tan_alpha"], k.tan_alpha, rate, self.tire.relaxation_length_y)
-            # with the deflection state the slip is the kinematic one: its lag is the state (carcass.py)
+            # with the deflection states the slips are the kinematic ones: their lags are the states (carcass.py)
+            st["tan_alpha"] = k.tan_alpha if self.deflection_state else \
+                relaxed(st["tan_alpha"], k.tan_alpha, rate, self.tire.relaxation_length_y)
             st["slip"] = slip_target if self.deflection_state else \
                 relaxed(st["slip"], slip_target, rate, self.tire.relaxation_length_x)
         s = st["slip"]
@@ -178,29 +179,37 @@ class SandMFTire(EmpiricalTire):
             f = sand_forces(k.Fz, _sae(slip), st["tan_alpha"])
             return f.gross - f.resistance
 
-        longitudinal = None
+        longitudinal = lateral_force = None
         if self.deflection_state:
             st["carcass_force"], Fx, target = self._deflection(st["carcass_force"], k,
                                                              forces.gross - forces.resistance,
                                                              numeric_slip_stiffness(net), dt, first)
             longitudinal = (Fx, target)
+
+            def side(tan_alpha: float) -> float:
+                f = sand_forces(k.Fz, _sae(s), tan_alpha)
+                return f.lateral + f.lateral_resistance
+
+            st["lateral_force"], lateral_force = self._lateral_deflection(
+                st["lateral_force"], k, forces.lateral + forces.lateral_resistance, side, dt, first)
         outside = forces.out_of_range and k.fade >= 1.0  # a wheel creeping at rest is not a fit violation
         if commit and outside:
             self.out_of_range_seen = True
         contact = self.geometric_contact_length(R, k.deflection)
         return self._result(w, k, s, gross=forces.gross, resistance=forces.resistance, lateral=forces.lateral,
                             lateral_resistance=forces.lateral_resistance, Mz=0.0, contact_length=contact,
-                            out_of_range=outside, longitudinal=longitudinal)
+                            out_of_range=outside, longitudinal=longitudinal, lateral_force=lateral_force)
 
     def to_data(self) -> dict:
         return {"state": [self.state["slip"], self.state["tan_alpha"], self.state["initialised"],
-                          self.state["carcass_force"]],
+                          self.state["carcass_force"], self.state["lateral_force"]],
                 "out_of_range_seen": self.out_of_range_seen}
 
     def from_data(self, data: dict) -> None:
         s = data["state"]
         state = {"slip": float(s[0]), "tan_alpha": float(s[1]), "initialised": bool(s[2]),
-                 "carcass_force": float(s[3]) if len(s) > 3 else 0.0}
+                 "carcass_force": float(s[3]) if len(s) > 3 else 0.0,
+                 "lateral_force": float(s[4]) if len(s) > 4 else 0.0}
         self.out_of_range_seen = bool(data.get("out_of_range_seen", False))
         self.state = state
 

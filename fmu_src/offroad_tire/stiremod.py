@@ -227,10 +227,11 @@ class StiremodState:
     initialised: bool = False
     fx_soil: float = 0.0  # longitudinal force after the soil shear build-up over X_c (N, travel frame)
     carcass_force: float = 0.0  # spring force of the longitudinal deflection state, W frame (N): carcass.py
+    lateral_force: float = 0.0  # spring force of the lateral deflection state, W frame (N): carcass.py
 
     def copy(self) -> StiremodState:
         return StiremodState(self.slip, self.fy, self.mz, self.fx_estimate, [list(m) for m in self.mix],
-                             self.initialised, self.fx_soil, self.carcass_force)
+                             self.initialised, self.fx_soil, self.carcass_force, self.lateral_force)
 
 
 def _double_lag(stages: tuple[float, float], target: float, x: float) -> tuple[float, float]:
@@ -330,15 +331,22 @@ class StiremodTire(EmpiricalTire):
             # soil shear build-up tau_max (1 - exp(-ds / X_c)), T_c = X_c / U (seed 002; module docstring)
             st.fx_soil = fx + (st.fx_soil - fx) * math.exp(-travel / x_c) if x_c > 0.0 else fx
         st.fx_estimate = st.fx_soil
-        longitudinal = None
+        longitudinal = lateral_force = None
         if self.deflection_state:  # the shared deflection state; its slip stiffness from the current set
             stiffness = numeric_slip_stiffness(
                 lambda slip: steady_forces(target, k.Fz, slip, k.tan_alpha, camber, st.fx_estimate).Fx)
             st.carcass_force, Fx, kinematic = self._deflection(st.carcass_force, k, st.fx_soil - rolling * k.Fz,
                                                                stiffness, dt, first)
             longitudinal = (Fx, kinematic)
+            # the lateral state on the side force at the kinematic slip angle: the state is the force lag (its
+            # relaxation length c_y / C_alpha) in place of the K_TL lag, which would leave a creeping wheel with
+            # the force of its last rolled distance and let a parked one slide; slip stiffness from the set
+            st.lateral_force, lateral_force = self._lateral_deflection(
+                st.lateral_force, k, fy,
+                lambda tan_alpha: steady_forces(target, k.Fz, st.slip, tan_alpha, camber, st.fx_estimate).Fy, dt, first)
         return self._result(w, k, st.slip, gross=st.fx_soil, resistance=rolling * k.Fz, lateral=st.fy[1],
-                            lateral_resistance=0.0, Mz=st.mz[1], contact_length=patch, longitudinal=longitudinal)
+                            lateral_resistance=0.0, Mz=st.mz[1], contact_length=patch, longitudinal=longitudinal,
+                            lateral_force=lateral_force)
 
     # --- state as data ------------------------------------------------------------------------
     def to_data(self) -> dict:
@@ -347,7 +355,7 @@ class StiremodTire(EmpiricalTire):
         st = self.state
         used = {self.surface, *(key for key, _ in st.mix)}
         return {"state": [st.slip, list(st.fy), list(st.mz), st.fx_estimate, st.initialised, st.fx_soil,
-                          st.carcass_force],
+                          st.carcass_force, st.lateral_force],
                 "mix": [list(m) for m in st.mix], "surface": self.surface,
                 "sets": {key: {"saturation": p.saturation, "values": dict(p.values), "source": p.source}
                          for key, p in self.sets.items() if key in used}}
@@ -365,6 +373,6 @@ class StiremodTire(EmpiricalTire):
             raise ValueError(f"stiremod state names set(s) {', '.join(missing)} it does not carry")
         state = StiremodState(float(s[0]), (float(s[1][0]), float(s[1][1])), (float(s[2][0]), float(s[2][1])),
                               float(s[3]), mix, bool(s[4]), float(s[5]) if len(s) > 5 else float(s[3]),
-                              float(s[6]) if len(s) > 6 else 0.0)
+                              float(s[6]) if len(s) > 6 else 0.0, float(s[7]) if len(s) > 7 else 0.0)
         self.sets.update(sets)
         self.surface, self.state = surface, state

@@ -52,6 +52,7 @@ class TransientState:
     normal_load: float = 0.0  # last step's Fz (N): bounds the carcass wind-up (D23)
     carcass_force: float = 0.0  # spring force of the longitudinal deflection state, W frame (N): carcass.py
     carcass_lever: float = 0.0  # lever that turns the state's force into M_y (m): carcass.torque_lever
+    lateral_force: float = 0.0  # spring force of the lateral deflection state, W frame (N): carcass.py
 
     def copy(self) -> "TransientState":
         # every field is a number, a bool or a tuple: a shallow copy of the instance dict is a full copy, at a
@@ -204,31 +205,43 @@ class TransientTire(TireModel):
         st.bulldozing_Mx = relaxed(st.bulldozing_Mx, bull_mx, build_up, X_c)
         st.bulldozing_Mz = relaxed(st.bulldozing_Mz, bull_mz, build_up, X_c)
 
-        # low-speed fade of the lateral forces: they vanish with the slip velocities at rest
-        fade = min(1.0, max(v_x, abs(roll_x), abs(v_y)) / v_min)
-        Fy = (state.lateral_shear_force + st.bulldozing_force) * fade
-        Mx = (state.Mx - bull_mx + st.bulldozing_Mx) * fade
-        Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
+        Fy_contact = state.lateral_shear_force + st.bulldozing_force  # travel frame
+        Mx_contact = state.Mx - bull_mx + st.bulldozing_Mx
         if deflection_state:
-            # the target of the state is the steady force at the kinematic slip; the contact's stress field follows
-            # the relaxed slip. Where they differ (a transient: braking onset, lock-up, a stop) a second solve at the
-            # kinematic slip gives the force, carried by the contact's load
-            kinematic = state.Fx
-            if abs(slip_target - slip) > KINEMATIC_SLIP_TOLERANCE:
+            # the targets of the states are the steady forces at the kinematic slips; the contact's stress field
+            # follows the relaxed slips. Where they differ (a transient: braking onset, lock-up, a stop, a steering
+            # input) a second solve at the kinematic slips gives the forces, carried by the contact's load
+            q_kin = max(-1e6, min(1e6, v_y / max(v_x, roll_x, v_min)))  # D24 lateral slip, travel frame
+            kinematic, kinematic_y = state.Fx, state.lateral_shear_force
+            if abs(slip_target - slip) > KINEMATIC_SLIP_TOLERANCE or \
+                    abs(q_kin - point.lateral_slip) > KINEMATIC_SLIP_TOLERANCE:
                 kin = self.steady.solve_height(
                     tire.unloaded_radius - st.load_depth if self.mode == "load" else height,
-                    OperatingPoint(slip_target, slip_angle, memory, w.inflation_pressure, point.sinkage_slip,
-                                   point.lateral_slip))
-                kinematic = kin.Fx * state.Fz / kin.Fz if kin.Fz > 0.0 else 0.0
+                    OperatingPoint(slip_target, direction * math.atan(max(-1e3, min(1e3, tan_target))), memory,
+                                   w.inflation_pressure, point.sinkage_slip, q_kin))
+                scale = state.Fz / kin.Fz if kin.Fz > 0.0 else 0.0
+                kinematic, kinematic_y = kin.Fx * scale, kin.lateral_shear_force * scale
             Fx, My = self._longitudinal(st, state, kinematic, direction, slip_target, v_x, roll_x, dt, first)
-        else:  # the low-speed fade, with the longitudinal motion only: a wheel sliding purely sideways has no Fx
+            Fy, moving = self._lateral(st, state, direction * (kinematic_y + st.bulldozing_force), direction * q_kin,
+                                       v_x, v_y, roll_x, dt, first)
+            # the contact's moments with the motion; the state's extra lateral force acts at the contact, the
+            # rolling radius below the hub
+            Mx = direction * moving * Mx_contact + state.rolling_radius * (Fy - direction * moving * Fy_contact)
+            Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * moving
+            fade = moving
+        else:
+            # low-speed fade of the horizontal forces: they vanish with the slip velocities at rest; Fx with the
+            # longitudinal motion only: a wheel sliding purely sideways has no Fx
+            fade = min(1.0, max(v_x, abs(roll_x), abs(v_y)) / v_min)
             fade_x = min(1.0, max(v_x, abs(roll_x)) / v_min)
             Fx, My = direction * state.Fx * fade_x, direction * state.My * fade_x
+            Fy, Mx = direction * Fy_contact * fade, direction * Mx_contact * fade
+            Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * fade
         # the steady solve returned a new ContactState that nothing else holds: the step's forces are written into
         # it rather than into a copy (dataclasses.replace was an eighth of a kinematic step). Only Fz, sinkage and
         # contact_length are read below, and they are not overwritten
         out = state
-        out.Fx, out.Fy, out.Mx, out.My, out.Mz = Fx, direction * Fy, direction * Mx, My, Mz
+        out.Fx, out.Fy, out.Mx, out.My, out.Mz = Fx, Fy, Mx, My, Mz
         out.bulldozing_force = direction * st.bulldozing_force * fade
         out.patch_centre_x = direction * state.patch_centre_x
 
@@ -260,16 +273,12 @@ class TransientTire(TireModel):
                                          tire.width * state.contact_length, state.Fz)
         slip_stiffness = carcass.soil_slip_stiffness(limit, state.contact_length, soil.K_x)
         # the steady model's force at the kinematic slip
-        target = direction * carcass.kinematic_force(kinematic, slip, slip_stiffness, weight)
-        stiffness = carcass.series_stiffness(tire.longitudinal_stiffness, limit / soil.K_x)
-        if first:  # a model starts settled
-            st.carcass_force = target
         damping = carcass.standstill_damping(tire.longitudinal_damping, tire.longitudinal_stiffness, state.Fz,
                                              v_x, abs(roll_x), self.low_speed)
-        st.carcass_force, Fx = carcass.advance(st.carcass_force, target,
-                                               carcass.secant_slip_stiffness(target, slip, slip_stiffness),
-                                               rolling + carcass.STANDSTILL_SPEED, stiffness,
-                                               tire.longitudinal_stiffness, damping, dt)
+        st.carcass_force, Fx, target = carcass.deflect(
+            st.carcass_force, direction * kinematic, direction * slip, slip_stiffness, weight,
+            rolling + carcass.STANDSTILL_SPEED, carcass.series_stiffness(tire.longitudinal_stiffness, limit / soil.K_x),
+            tire.longitudinal_stiffness, damping, dt, first)
         # the force the state adds to the contact's steady force turns the wheel with the lever of that force
         contact = direction * weight * state.Fx
         torque = direction * weight * state.My
@@ -277,13 +286,31 @@ class TransientTire(TireModel):
                                                 tire.unloaded_radius)
         return Fx, torque - st.carcass_lever * (Fx - contact)
 
+    def _lateral(self, st: TransientState, state, target: float, lateral_slip: float, v_x: float, v_y: float,
+                 roll_x: float, dt: float, first: bool) -> tuple[float, float]:
+        """(Fy in W, the share of the steady forces the motion asks for) from the lateral deflection state riding on
+        the soil's lateral shear (carcass.py, issue 14). ``target`` is the steady Fy (W) at the kinematic slip,
+        ``lateral_slip`` the kinematic q (D24) in W: F ~ -C_y q."""
+        soil, tire = self.soil, self.tire
+        limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
+                                         tire.width * state.contact_length, state.Fz)
+        weight = carcass.slip_weight(max(v_x, abs(roll_x), abs(v_y)), carcass.STANDSTILL_SPEED)
+        damping = carcass.standstill_damping(tire.lateral_damping, tire.lateral_stiffness, state.Fz,
+                                             math.hypot(v_x, v_y), abs(roll_x), self.low_speed)
+        st.lateral_force, Fy, _ = carcass.deflect(
+            st.lateral_force, target, -lateral_slip, carcass.soil_slip_stiffness(limit, state.contact_length, soil.K_y),
+            weight, max(v_x, abs(roll_x)) + carcass.STANDSTILL_SPEED,
+            carcass.series_stiffness(tire.lateral_stiffness, limit / soil.K_y), tire.lateral_stiffness, damping, dt,
+            first)
+        return Fy, weight
+
     # --- state as data ------------------------------------------------------------------------
     def to_data(self) -> dict:
         st = self.state
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
                           st.initialised, st.load_depth, st.sinkage_slip, st.contact_length, st.normal_load,
-                          st.carcass_force, st.carcass_lever],
+                          st.carcass_force, st.carcass_lever, st.lateral_force],
                 "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
@@ -291,6 +318,6 @@ class TransientTire(TireModel):
         cell = s[6]
         state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
                                float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]), float(s[12]),
-                               *(float(v) for v in s[13:15]))
+                               *(float(v) for v in s[13:16]))
         self.terrain.from_data(data["terrain"])  # parses all cells before it replaces them
         self.state = state
