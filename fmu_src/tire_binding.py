@@ -145,7 +145,8 @@ VARIABLES = (
           text="travel over which lateral bulldozing builds up (seed 002)"),
     # the settings have no spec table in the physics package yet: their ranges are those its constructors check
     _setting("low_speed", "Real", 1e-4, 1.0, 0.05,
-             "speed below which horizontal forces fade out linearly (standstill)", "setting.low_speed", "m/s"),
+             "standstill speed: below it the carcass damping rises towards critical (tire_dynamics 'deflection'); "
+             "horizontal forces fade out linearly below it ('fade')", "setting.low_speed", "m/s"),
     _setting("terrain.cell_size", "Real", 0.005, 1.0, 0.05, "terrain memory cell size", "setting.cell_size", "m"),
     _setting("terrain.max_cells", "Integer", 1, 10_000_000, 200_000,
              "terrain memory capacity in cells (oldest forgotten first)", "setting.max_cells"),
@@ -226,10 +227,11 @@ VARIABLES = (
     _setting("tire_model_number", "Integer", 0, len(MODEL_NAMES), 0,
              "Integer alternative to tire_model: 0: tire_model decides; "
              + "; ".join(f"{i}: {m}" for i, m in enumerate(MODEL_NAMES, start=1)), "setting.name"),
-    # issue 14: the longitudinal deflection state, opt-in (docs/physics.md "Transient model")
-    _setting("tire_dynamics", "String", None, None, "fade",
-             "'fade': slip lag, horizontal forces fade below low_speed; 'deflection': the longitudinal carcass "
-             "deflection state (docs/physics.md; Integer alternative: tire_dynamics_number)", "setting.tire_dynamics"),
+    # issue 14: the deflection states, the default since they replaced the low-speed fade (docs/physics.md)
+    _setting("tire_dynamics", "String", None, None, "deflection",
+             "'deflection': longitudinal and lateral carcass deflection states, forces held at rest; 'fade': slip "
+             "lags, horizontal forces fade below low_speed (docs/physics.md; Integer alternative: "
+             "tire_dynamics_number)", "setting.tire_dynamics"),
     _setting("tire_dynamics_number", "Integer", 0, len(TIRE_DYNAMICS), 0,
              "Integer alternative to tire_dynamics: 0: tire_dynamics decides; "
              + "; ".join(f"{i}: {m}" for i, m in enumerate(TIRE_DYNAMICS, start=1)), "setting.tire_dynamics"),

@@ -135,9 +135,14 @@ def quarter_vehicle_stop(inst, steps=6000):
     return np.array(speeds), np.array(positions), np.array(forces)
 
 
-def test_braked_wheel_decelerating_to_standstill_has_no_chatter(tire_fmu):
-    # speed must fall to zero monotonically, force without sign flips
-    speeds, _, forces = quarter_vehicle_stop(tire_fmu)
+def test_braked_wheel_decelerating_to_standstill_has_no_chatter_with_the_fade(fmu_path):
+    # tire_dynamics = fade (the default is the deflection state, next test): speed falls to zero monotonically,
+    # force without sign flips
+    inst = Instance(fmu_path, parameters={"tire_dynamics": "fade"}).initialise()
+    try:
+        speeds, _, forces = quarter_vehicle_stop(inst)
+    finally:
+        inst.close()
     assert speeds[-1] < 1e-3
     assert np.all(np.diff(speeds) <= 1e-12)
     assert all(f <= 1e-9 for f in forces)  # never pushes the wheel backwards

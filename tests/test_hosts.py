@@ -13,6 +13,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from offroad_tire import load_tire
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -127,7 +129,13 @@ def test_short_straight_braking_stops_with_sensible_outputs(short_stop):
     assert 0.5 < s["braking_distance"] < 4.0 and 0.2 < s["stopping_time"] < 2.0
     assert s["speed_at_brake"] == pytest.approx(15 / 3.6, rel=0.02)
     assert s["all_wheels_braked"]
-    assert abs(s["creep_after_stop"]) < 1e-3  # the brakes hold the vehicle at rest
+    # the brakes hold the vehicle at rest: it never creeps on forwards, and it rocks back by no more than the
+    # carcass spring-back of the largest stop force, |Fx| / c_x (the deflection state, issue 14; 15 mm of 19 mm
+    # here; it was 0 with the low-speed fade, whose forces vanished at rest)
+    stop = int(np.argmin(np.abs(h["t"] - (s["brake_start"] + s["stopping_time"]))))
+    stored = max(abs(h[f"Fx_{w}"][stop]) for w in WHEELS) / load_tire("contitrac_suv_p265_70r17").longitudinal_stiffness
+    assert -stored < s["creep_after_stop"] <= 1e-4
+    assert np.all(np.diff(h["path_s"][stop + 1:]) <= 1e-6)  # back once, no rocking forwards again
     braking = h["t"] >= s["brake_start"]
     for w in WHEELS:
         assert (h[f"omega_{w}"] >= 0.0).all()  # no wheel ever spins backwards

@@ -134,7 +134,7 @@ def test_the_deflection_state_is_exact_for_any_step():
 def test_the_dynamics_are_chosen_by_name():
     with pytest.raises(ValueError, match="tire_dynamics"):
         make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="springy")
-    assert make_tire_model("sand_mf", TIRE, SOIL).tire_dynamics == "fade"  # the default
+    assert make_tire_model("sand_mf", TIRE, SOIL).tire_dynamics == "deflection"  # the default (issue 14)
 
 
 @pytest.mark.parametrize("name", list(MODELS))
@@ -215,22 +215,28 @@ def test_state_round_trips_with_the_deflection():
     assert other.step(w, 1e-3) == model.step(w, 1e-3)
 
 
-def test_the_carcass_vehicle_mode_is_critically_damped_at_rest():
-    # a wheel that stopped turning, its hub at rest: zeta = 1 for the mass its load carries; a turning wheel keeps d_x
+def test_the_carcass_vehicle_mode_is_overdamped_at_rest():
+    # a wheel that stopped turning, its hub at rest: zeta = STANDSTILL_DAMPING_RATIO (4) for the mass its load
+    # carries; a turning wheel keeps d_x
     c, load, d = 350e3, 680.0 * G, 4000.0
     critical = 2.0 * math.sqrt(c * load / G)
-    assert carcass.standstill_damping(d, c, load, 0.0, 0.0, 0.05) == pytest.approx(critical)
+    assert carcass.standstill_damping(d, c, load, 0.0, 0.0, 0.05) == pytest.approx(
+        carcass.STANDSTILL_DAMPING_RATIO * critical)
     assert carcass.standstill_damping(d, c, load, 0.0, 0.1, 0.05) == d  # finding 7's turning wheel
     assert carcass.standstill_damping(d, c, load, 4.0, 0.0, 0.05) == d  # a locked wheel sliding fast
-    # an undamped spring-mass step from rest with zeta = 1 does not overshoot: integrate it with the state's damper
+    # a spring-mass released from a 3 kN deflection with the state's damper: no overshoot, and a slow return (its
+    # peak speed a fraction of the undamped one, x0 omega), not the jerk that lifted wheels in the 4x4 host
     m, x, v, dt = load / G, -3000.0 / c, 0.0, 1e-4
-    positions = []
+    positions, speeds = [], []
     for _ in range(20000):
         a = -(c * x + carcass.standstill_damping(d, c, load, abs(v), 0.0, 0.05) * v) / m
         v += a * dt
         x += v * dt
         positions.append(x)
+        speeds.append(abs(v))
     assert max(positions) < 0.02 * 3000.0 / c
+    assert abs(positions[-1]) < 0.05 * 3000.0 / c  # returned within 2 s
+    assert max(speeds) < 0.2 * 3000.0 / c * math.sqrt(c / m)
 
 
 def test_the_conductance_is_the_secant_of_the_steady_force():

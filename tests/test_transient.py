@@ -39,7 +39,7 @@ def test_slip_relaxes_over_the_relaxation_length_exactly():
     target, dt, steps = 0.2, 1e-3, 40
     results = run(tire, rolling(target), steps, dt)
     roll = V / (1.0 - target)
-    distance = steps * (max(V, roll) + tire.low_speed) * dt  # rolled distance plus v_min, as the lag runs
+    distance = steps * (max(V, roll) + tire.standstill_speed) * dt  # rolled distance plus v_min, as the lag runs
     expected = target * -math.expm1(-distance / TIRE.relaxation_length_x)
     assert results[-1].slip_ratio == pytest.approx(expected, rel=1e-9)
     assert 0.0 < results[0].slip_ratio < results[-1].slip_ratio < target  # a lag, not a jump
@@ -62,7 +62,7 @@ def test_slip_angle_lags_behind_a_side_slip_and_settles():
     results = run(tire, rolling(0.0, vy=0.05 * V), steps, dt)
     # tan(alpha) of the contact relaxes to v_y / v_x over sigma_y of the distance the contact moves (rolled and
     # slid sideways, plus v_min); the side slip is small enough that the D23 band does not cut it short
-    distance = steps * (max(math.hypot(V, 0.05 * V), V) + tire.low_speed) * dt
+    distance = steps * (max(math.hypot(V, 0.05 * V), V) + tire.standstill_speed) * dt
     expected = math.atan(0.05 * -math.expm1(-distance / TIRE.relaxation_length_y))
     angles = [r.state.slip_angle for r in results]
     assert 0.0 < angles[0] < angles[50] < angles[-1] == pytest.approx(expected, rel=1e-9)
@@ -74,7 +74,7 @@ def test_bulldozing_builds_up_over_the_bulldozing_length():
     side = rolling(0.0, vy=0.1 * V)
     dt = 1e-3
     # per step: the distance the wheel moves into the soil it pushes (rolled or slid, D24) plus v_min dt
-    travel = (max(math.hypot(V, 0.1 * V), V) + tire.low_speed) * dt
+    travel = (max(math.hypot(V, 0.1 * V), V) + tire.standstill_speed) * dt
     steps = round(TIRE.bulldozing_length / travel)  # one X_c
     results = run(tire, side, steps, dt)
     # the slips start at their targets (first step), so the steady bulldozing force is the same every step

@@ -25,6 +25,14 @@ from __future__ import annotations
 import math
 
 STANDSTILL_SPEED = 1e-4  # v_N (m/s): a wheel holding a force creeps at a fraction of it
+# damping ratio of the carcass against the mass its load carries once the wheel has stopped (standstill_damping):
+# overdamped, so the spring-back of a braked stop is a slow return (50-70 mm/s in the 4x4 host), not a jerk.
+# Critically damped (1) the return reached 0.2 m/s within 25 ms and lifted wheels in the host (issue 14; D30)
+STANDSTILL_DAMPING_RATIO = 4.0
+# ... only while the wheel turns slower than this share of low_speed: the damper's force turns the wheel too, and
+# on a wheel spinning up from rest (|omega R| dithering about low_speed, 600 N m on sand) the overdamped carcass
+# made the host's explicit wheel-spin update unstable (r^2 d dt / I ~ 12)
+STANDSTILL_WHEEL_SHARE = 0.01
 
 
 def slip_weight(rolling_speed: float, v_n: float) -> float:
@@ -92,24 +100,25 @@ def secant_slip_stiffness(target_force: float, slip: float, slip_stiffness: floa
 
 def standstill_damping(damping: float, stiffness: float, load: float, hub_speed: float, wheel_speed: float,
                        low_speed: float) -> float:
-    """The damper (N s/m) of the state: the tire's d_x, rising to the critical damping 2 sqrt(c m) of the carcass
-    spring against the mass it carries, m = F_z / g, when the wheel has stopped turning and the hub is slow.
+    """The damper (N s/m) of the state: the tire's d_x, rising to STANDSTILL_DAMPING_RATIO times the critical
+    damping 2 sqrt(c m) of the carcass spring against the mass it carries, m = F_z / g, when the wheel has stopped
+    turning and the hub is slow.
 
     A wheel braked to rest holds its carcass deflection; the vehicle then rides on that spring: with d_x alone the
-    mode is weakly damped (zeta ~ 0.1), so the vehicle rocks on its tires and Fx changes sign. A critically
-    damped carcass-vehicle mode (zeta = 1) returns the stored deflection once, without overshoot. The wheel's load
-    stands in for the mass it carries (the tire does not know the vehicle). The extra damping fades in linearly as
-    the wheel's rolling speed ``wheel_speed`` (|omega R|) falls below ``low_speed`` and the hub speed falls below
-    the speed scale of that mode, 2 F_z / sqrt(c m) (twice the peak speed of the undamped mode released from a
-    spring force F_z, friction coefficient 1), or ``low_speed`` if larger. The scale is fixed by the load, not by
-    the spring force, so the damping does not fade out while the deflection returns. A wheel that still turns
-    keeps d_x (finding 7's wheel), and the damping changes no steady force (x' = 0 at steady state)."""
+    mode is weakly damped (zeta ~ 0.1), so the vehicle rocks on its tires and Fx changes sign. Overdamped, the
+    stored deflection is returned once, slowly and without overshoot. The wheel's load stands in for the mass it
+    carries (the tire does not know the vehicle). The extra damping fades in linearly as the wheel's rolling speed
+    ``wheel_speed`` (|omega R|) falls below ``low_speed`` and the hub speed falls below the speed scale of that
+    mode, 2 F_z / sqrt(c m) (twice the peak speed of the undamped mode released from a spring force F_z, friction
+    coefficient 1), or ``low_speed`` if larger. The scale is fixed by the load, not by the spring force, so the
+    damping does not fade out while the deflection returns. A wheel that still turns keeps d_x (finding 7's wheel),
+    and the damping changes no steady force (x' = 0 at steady state)."""
     impedance = math.sqrt(stiffness * max(load, 0.0) / 9.80665)
     if impedance <= 0.0 or low_speed <= 0.0:
         return damping
     band = max(low_speed, 2.0 * load / impedance)
-    share = max(0.0, 1.0 - wheel_speed / low_speed) * max(0.0, 1.0 - hub_speed / band)
-    return damping + share * max(0.0, 2.0 * impedance - damping)
+    share = max(0.0, 1.0 - wheel_speed / (STANDSTILL_WHEEL_SHARE * low_speed)) * max(0.0, 1.0 - hub_speed / band)
+    return damping + share * max(0.0, 2.0 * STANDSTILL_DAMPING_RATIO * impedance - damping)
 
 
 def advance(spring_force: float, target_force: float, slip_stiffness: float, normalising_speed: float,

@@ -22,14 +22,14 @@ __all__ = ["MODELS", "TireModel", "make_tire_model", "register_model"]
 
 def make_tire_model(name: str, tire: Tire, soil: Soil, *, mode: str = "kinematic", low_speed: float = 0.05,
                     bead: Bead | None = None, surface: str | None = None, vertical_stiffness: float | None = None,
-                    cell_size: float = 0.05, max_cells: int = 200_000, tire_dynamics: str = "fade"):
+                    cell_size: float = 0.05, max_cells: int = 200_000, tire_dynamics: str = "deflection"):
     """The model ``name`` (a key of ``MODELS``) for ``tire`` on ``soil``, optionally behind a ``bead``.
 
     ``surface``: the STIREMOD parameter set (catalogue name or path), models with ``uses_surface`` only.
     ``vertical_stiffness``: the empirical models' tire spring (N/m; None or 0: estimated from the tire,
     ``empirical``). ``cell_size``, ``max_cells``: the terrain memory of the terramechanics model.
-    ``tire_dynamics``: "fade" (slip lag, forces fade below ``low_speed``) or "deflection" (the longitudinal
-    deflection state of carcass.py, issue 14).
+    ``tire_dynamics``: "deflection" (the default: longitudinal and lateral deflection states of carcass.py, issue 14)
+    or "fade" (slip lags, forces fade below ``low_speed``; kept for comparison).
     """
     check_choice("model", name, tuple(MODELS))
     check_choice("tire_dynamics", tire_dynamics, TIRE_DYNAMICS)

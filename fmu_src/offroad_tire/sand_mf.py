@@ -164,7 +164,7 @@ class SandMFTire(EmpiricalTire):
         slip_target = max(-1.0, min(1.0, (roll_e - k.v_x) / max(abs(roll_e), k.v_x, v_min)))
         first = not st["initialised"]
         if first:
-            st.update(slip=slip_target, tan_alpha=k.tan_alpha, initialised=True)
+            st.update(slip=slip_target, tan_alpha=k.tan_alpha, initialised=dt > 0.0)
         else:
             rate = (max(k.v_x, abs(k.roll)) + v_min) * dt  # as TransientTire
             # with the deflection states the slips are the kinematic ones: their lags are the states (carcass.py)

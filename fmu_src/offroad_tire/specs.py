@@ -58,14 +58,14 @@ def check_finite(**values) -> None:
 
 INF = math.inf
 MODES = ("kinematic", "load")
-# longitudinal tire dynamics (carcass.py): "fade", the slip lag and the low-speed fade; "deflection", the
-# deflection state (issue 14)
+# tire dynamics (carcass.py): "deflection", the longitudinal and lateral deflection states (issue 14, the default);
+# "fade", the slip lags and the low-speed force fade of the earlier releases, kept for comparison
 TIRE_DYNAMICS = ("fade", "deflection")
 
 # the settings every tire model shares (models.make_tire_model)
 SETTING_SPECS: dict[str, Spec] = {
-    "low_speed": Spec("m/s", 1e-4, 1.0, "speed below which horizontal forces fade out linearly "
-                                         "(tire_dynamics 'fade')"),
+    "low_speed": Spec("m/s", 1e-4, 1.0, "standstill speed: below it the carcass damping rises towards critical "
+                                         "(tire_dynamics 'deflection'); horizontal forces fade out linearly ('fade')"),
     "cell_size": Spec("m", 0.005, 1.0, "terrain memory cell size"),
     "max_cells": Spec("1", 1, 10_000_000, "terrain memory capacity in cells", integer=True),
     "vertical_stiffness": Spec("N/m", 1e3, 1e9, "tire spring of the empirical models"),

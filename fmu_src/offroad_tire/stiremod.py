@@ -323,7 +323,7 @@ class StiremodTire(EmpiricalTire):
             rolling += wt * p.rolling_resistance
         first = not st.initialised
         if first:
-            st.fy, st.mz, st.fx_soil, st.initialised = (fy, fy), (mz, mz), fx, True
+            st.fy, st.mz, st.fx_soil, st.initialised = (fy, fy), (mz, mz), fx, dt > 0.0
         else:
             x = travel / k_tl  # tau = K_TL / U as a distance lag (seed 002, VDANL)
             st.fy = _double_lag(st.fy, fy, x)
@@ -338,12 +338,15 @@ class StiremodTire(EmpiricalTire):
             st.carcass_force, Fx, kinematic = self._deflection(st.carcass_force, k, st.fx_soil - rolling * k.Fz,
                                                                stiffness, dt, first)
             longitudinal = (Fx, kinematic)
-            # the lateral state on the side force at the kinematic slip angle: the state is the force lag (its
-            # relaxation length c_y / C_alpha) in place of the K_TL lag, which would leave a creeping wheel with
-            # the force of its last rolled distance and let a parked one slide; slip stiffness from the set
-            st.lateral_force, lateral_force = self._lateral_deflection(
-                st.lateral_force, k, fy,
+            # the lateral state: seed 002's K_TL lag is STIREMOD's identified lateral relaxation (carcass included),
+            # so from low_speed up Fy is the K_TL-lagged force as with the fade; below it Fy goes over to the state,
+            # which holds a parked wheel (the K_TL lag in rolled distance freezes at rest, so the state's target
+            # goes over to the side force at the kinematic slip angle there)
+            moving = min(1.0, max(k.v_x, abs(k.roll)) / self.low_speed)
+            st.lateral_force, held = self._lateral_deflection(
+                st.lateral_force, k, moving * st.fy[1] + (1.0 - moving) * fy,
                 lambda tan_alpha: steady_forces(target, k.Fz, st.slip, tan_alpha, camber, st.fx_estimate).Fy, dt, first)
+            lateral_force = moving * k.direction * st.fy[1] + (1.0 - moving) * held
         return self._result(w, k, st.slip, gross=st.fx_soil, resistance=rolling * k.Fz, lateral=st.fy[1],
                             lateral_resistance=0.0, Mz=st.mz[1], contact_length=patch, longitudinal=longitudinal,
                             lateral_force=lateral_force)

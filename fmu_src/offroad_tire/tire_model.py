@@ -127,7 +127,7 @@ class ModelSettings:
     vertical_stiffness: float | None = None  # the empirical models' tire spring; None: estimated
     cell_size: float = 0.05  # terrain memory (models that keep one)
     max_cells: int = 200_000
-    tire_dynamics: str = "fade"  # specs.TIRE_DYNAMICS; set on the model by models.make_tire_model
+    tire_dynamics: str = "deflection"  # specs.TIRE_DYNAMICS; set on the model by models.make_tire_model
 
 
 class TireModel:
@@ -142,7 +142,7 @@ class TireModel:
     # True: no deflection state whatever tire_dynamics says (the slip lag and the fade); the rim-slip wrapper sets
     # it: its quasi-static bead needs a torque that follows the carcass spin within the step
     quasi_static_carcass: bool = False
-    tire_dynamics: str = "fade"  # specs.TIRE_DYNAMICS: "deflection" for the deflection state (carcass.py)
+    tire_dynamics: str = "deflection"  # specs.TIRE_DYNAMICS: "fade" for the slip lags and the force fade
 
     @property
     def deflection_state(self) -> bool:

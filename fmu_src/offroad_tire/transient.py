@@ -140,9 +140,12 @@ class TransientTire(TireModel):
         tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
         distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
 
+        # a model starts settled at the first inputs over which time passes: a zero-length step (the FMU's
+        # evaluation at fmi2ExitInitializationMode, before the host has moved the wheel to its start speed) leaves
+        # the next step the first one (issue 14: the deflection states otherwise began from rest at speed)
         first = not st.initialised
         if first:
-            st.slip_ratio, st.tan_slip_angle, st.initialised = slip_target, tan_target, True
+            st.slip_ratio, st.tan_slip_angle, st.initialised = slip_target, tan_target, dt > 0.0
             st.sinkage_slip = slip_target
         else:
             # relaxation lengths: first-order lags in the distance the contact moves over the ground (rolled, and
