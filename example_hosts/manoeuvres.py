@@ -25,9 +25,10 @@ import numpy as np
 from .fmu import DEFAULT_MODEL, ModelDescription, ensure_fmu
 from .vehicle import DEFAULT_VEHICLE, OUTPUTS, WHEELS, Vehicle, load_vehicle
 
-# Standstill: forward speed and every wheel's rolling speed below STOP_SPEED. Below the FMU's low_speed (0.05 m/s)
-# the horizontal forces fade linearly, so the speed decays exponentially (time constant m low_speed / F, about
-# 15 ms here); 0.01 m/s ends that tail within a few steps. Sideways sliding is not part of the criterion: a skid
+# Standstill: forward speed and every wheel's rolling speed below STOP_SPEED. With the FMU's default tire dynamics
+# (deflection states) the tires hold their forces to rest and give the stop's carcass deflection back afterwards
+# (a slow roll-back, docs/fmu.md); with tire_dynamics = "fade" the forces fade below low_speed (0.05 m/s) and the
+# speed decays exponentially (time constant m low_speed / F, about 15 ms). 0.01 m/s ends either within a few steps. Sideways sliding is not part of the criterion: a skid
 # in progress when forward motion ends is physical; it is reported (lateral_speed_at_stop, _at_end) instead.
 STOP_SPEED = 0.01
 SPEED_GAINS = (4.0, 4.0)  # 1/s, 1/s^2: speed PI (as an acceleration demand), critically damped at 2 rad/s

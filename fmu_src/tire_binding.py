@@ -145,8 +145,9 @@ VARIABLES = (
           text="travel over which lateral bulldozing builds up (seed 002)"),
     # the settings have no spec table in the physics package yet: their ranges are those its constructors check
     _setting("low_speed", "Real", 1e-4, 1.0, 0.05,
-             "standstill speed: below it the carcass damping rises towards critical (tire_dynamics 'deflection'); "
-             "horizontal forces fade out linearly below it ('fade')", "setting.low_speed", "m/s"),
+             "standstill speed: a wheel turning slower than 0.01 low_speed has its carcass overdamped "
+             "(tire_dynamics 'deflection'); horizontal forces fade out linearly below it ('fade')", "setting.low_speed",
+             "m/s"),
     _setting("terrain.cell_size", "Real", 0.005, 1.0, 0.05, "terrain memory cell size", "setting.cell_size", "m"),
     _setting("terrain.max_cells", "Integer", 1, 10_000_000, 200_000,
              "terrain memory capacity in cells (oldest forgotten first)", "setting.max_cells"),

@@ -1,5 +1,5 @@
-"""Issue 14 through the exported FMU with tire_dynamics = "deflection": parking on a slope and docs/hosts.md
-finding 7 (the deflection state, fmu_src/offroad_tire/carcass.py)."""
+"""Issue 14 through the exported FMU with its default tire_dynamics ("deflection"): parking on a slope and on a side
+slope, and docs/hosts.md finding 7 (the deflection states, fmu_src/offroad_tire/carcass.py)."""
 
 import math
 
@@ -12,7 +12,7 @@ MASS = 680.0
 def test_a_parked_locked_wheel_holds_on_a_15_percent_grade(fmu_path):
     """Load mode, wheel.omega = 0, the hub integrated under m g sin on the default sand; the slope tilts from level
     to 15 % in 2 s. After settling the wheel creeps less than 1 mm in 10 s (126 mm with the low-speed fade)."""
-    inst = Instance(fmu_path, parameters={"contact_mode": "load", "tire_dynamics": "deflection"}).initialise()
+    inst = Instance(fmu_path, parameters={"contact_mode": "load"}).initialise()  # default dynamics
     try:
         x = v = 0.0
         dt, positions = 1e-3, []
@@ -34,7 +34,7 @@ def test_a_parked_locked_wheel_holds_on_a_15_percent_grade(fmu_path):
 def test_finding_7_fx_keeps_its_sign_for_a_tiny_vx_sign_change(fmu_path):
     """docs/hosts.md finding 7: kinematic, dry sand, wheel.z = 0.35, roll 0.5 s at s = -0.5, then vx = +0.005 and
     omega R = 0.10 m/s for 10 ms, then vx = -0.005: Fx was -2221 N, then +2221 N after one step."""
-    inst = Instance(fmu_path, parameters={"tire_dynamics": "deflection"}).initialise()
+    inst = Instance(fmu_path).initialise()  # default dynamics
     try:
         x, dt = 0.0, 1e-3
         for _ in range(500):
@@ -54,5 +54,28 @@ def test_finding_7_fx_keeps_its_sign_for_a_tiny_vx_sign_change(fmu_path):
         # the jump is the damper's share of the target's change, small against the force of the 10 ms before
         # (the force is on its way from braking to driving: the wheel turns faster than it travels)
         assert abs(after - before) < 0.2 * max(abs(f) for f in forces)
+    finally:
+        inst.close()
+
+
+def test_a_parked_wheel_holds_on_a_15_percent_side_slope(fmu_path):
+    """Load mode, the hub integrated sideways under m g sin on the default sand, the slope tilting from level to 15 %
+    in 2 s: after settling the wheel creeps less than 1 mm in 10 s and carries the slope force (the lateral state;
+    with tire_dynamics = "fade" it slid 10-27 cm in 10 s)."""
+    inst = Instance(fmu_path, parameters={"contact_mode": "load"}).initialise()
+    try:
+        y = v = 0.0
+        dt, positions = 1e-3, []
+        for i in range(20000):
+            theta = math.atan(0.15 * min(1.0, (i + 1) * dt / 2.0))
+            inst.set(wheel__y=y, wheel__vx=0.0, wheel__vy=v, wheel__Fz=MASS * G * math.cos(theta), wheel__omega=0.0)
+            assert inst.step(dt) == 0
+            v += (G * math.sin(theta) + inst.get("Fy") / MASS) * dt
+            y += v * dt
+            if (i + 1) % 1000 == 0:
+                positions.append(y)
+        assert 0.0 < positions[9] < 0.05
+        assert positions[19] - positions[9] < 1e-3
+        assert abs(inst.get("Fy") + MASS * G * math.sin(math.atan(0.15))) < 5.0
     finally:
         inst.close()

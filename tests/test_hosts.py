@@ -222,3 +222,34 @@ def test_sweep_command_writes_rows_and_figure(tmp_path, fmu_path):
     column = rows[0].split(",").index("braking_distance (m)")
     d300, d900 = (float(r.split(",")[column]) for r in rows[1:])
     assert d300 > d900 > 0.0
+
+
+@pytest.mark.parametrize("torque", [2000.0, 6000.0])
+@pytest.mark.parametrize("dt", [1e-3, 1e-2])
+def test_a_hard_stop_on_sand_has_no_lock_chatter_and_one_slow_roll_back(desc, torque, dt):
+    """Issue 14 through the 4x4 host, default tire dynamics: no lock-unlock cycle shorter than 50 ms (there were 3-4
+    in the last 10 ms of a 2000 N m stop, and at 10 ms from 0.6 m/s down); after the stop the vehicle rolls back once,
+    by at most the carcass spring-back |Fx| / c_x of the stop force and slower than 0.15 m/s (critically damped it
+    reached 0.2 m/s). Not asserted: that no wheel leaves the ground. At 6000 N m and 1 ms a front wheel rolling back
+    into the terrain cell it has just left reads its own rut as an earlier pass and loses contact for 30 ms (the
+    terrain memory's cell model, docs/fmu.md "Known limits")."""
+    r = manoeuvres.run(manoeuvres.Manoeuvre(torque=torque, dt=dt, hold=1.0), desc=desc)
+    s, h = r.summary, r.history
+    assert s["stopped"]
+    braking = h["t"] >= s["brake_start"]
+    for w in WHEELS:
+        locked = h[f"omega_{w}"][braking] == 0.0
+        starts = np.flatnonzero(locked[1:] & ~locked[:-1]) + 1
+        ends = np.flatnonzero(~locked[1:] & locked[:-1]) + 1
+        for end in ends:  # every unlock: the lock it ends lasted 50 ms or more
+            begin = starts[starts < end].max() if (starts < end).any() else 0
+            assert (end - begin) * dt >= 0.05, f"{w}: locked for {(end - begin) * dt:.3f} s"
+        assert len(starts) + int(locked[0]) <= 2  # 6000 N m: one lock; 2000 N m: the ramp lock and the stop
+    stop = int(np.argmin(np.abs(h["t"] - (s["brake_start"] + s["stopping_time"]))))
+    before = (h["t"] > h["t"][stop] - 0.1) & (h["t"] <= h["t"][stop])
+    c_x = load_tire("contitrac_suv_p265_70r17").longitudinal_stiffness
+    stored = max(np.abs(h[f"Fx_{w}"][before]).max() for w in WHEELS) / c_x  # the front spring-back, 25-36 mm
+    rest = h["path_s"][stop:]
+    assert 0.0 < rest[0] - rest.min() < stored
+    assert np.all(np.diff(rest[1:]) <= 1e-5)  # back once, never forwards again by more than 10 um a step
+    assert -h["u"][stop:].min() < 0.15  # 0.05-0.11 m/s; critically damped it was 0.2 m/s

@@ -99,7 +99,7 @@ def secant_slip_stiffness(target_force: float, slip: float, slip_stiffness: floa
 
 
 def standstill_damping(damping: float, stiffness: float, load: float, hub_speed: float, wheel_speed: float,
-                       low_speed: float) -> float:
+                       low_speed: float, dt: float = 0.0) -> float:
     """The damper (N s/m) of the state: the tire's d_x, rising to STANDSTILL_DAMPING_RATIO times the critical
     damping 2 sqrt(c m) of the carcass spring against the mass it carries, m = F_z / g, when the wheel has stopped
     turning and the hub is slow.
@@ -112,13 +112,19 @@ def standstill_damping(damping: float, stiffness: float, load: float, hub_speed:
     mode, 2 F_z / sqrt(c m) (twice the peak speed of the undamped mode released from a spring force F_z, friction
     coefficient 1), or ``low_speed`` if larger. The scale is fixed by the load, not by the spring force, so the
     damping does not fade out while the deflection returns. A wheel that still turns keeps d_x (finding 7's wheel),
-    and the damping changes no steady force (x' = 0 at steady state)."""
-    impedance = math.sqrt(stiffness * max(load, 0.0) / 9.80665)
-    if impedance <= 0.0 or low_speed <= 0.0:
+    and the damping changes no steady force (x' = 0 at steady state). With the communication step ``dt`` the extra
+    damping is at most m / dt: beyond it a host that couples explicitly (velocity += dt F / m) overshoots the
+    damper every step and the vehicle zig-zags at rest (20-50 um per 10 ms step in the 4x4 host at zeta = 4)."""
+    spin = STANDSTILL_WHEEL_SHARE * low_speed
+    if wheel_speed >= spin or load <= 0.0:  # the common case, a turning wheel: d_x (runs twice per step)
         return damping
+    impedance = math.sqrt(stiffness * load / 9.80665)
     band = max(low_speed, 2.0 * load / impedance)
-    share = max(0.0, 1.0 - wheel_speed / (STANDSTILL_WHEEL_SHARE * low_speed)) * max(0.0, 1.0 - hub_speed / band)
-    return damping + share * max(0.0, 2.0 * STANDSTILL_DAMPING_RATIO * impedance - damping)
+    share = (1.0 - wheel_speed / spin) * max(0.0, 1.0 - hub_speed / band)
+    target = 2.0 * STANDSTILL_DAMPING_RATIO * impedance
+    if dt > 0.0:
+        target = min(target, load / 9.80665 / dt)
+    return damping + share * max(0.0, target - damping)
 
 
 def advance(spring_force: float, target_force: float, slip_stiffness: float, normalising_speed: float,

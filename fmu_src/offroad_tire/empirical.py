@@ -99,7 +99,7 @@ class EmpiricalTire(TireModel):
         if first:
             x = target
         damping = carcass.standstill_damping(self.tire.longitudinal_damping, c, k.Fz, k.v_x, abs(k.roll),
-                                              self.low_speed)
+                                              self.low_speed, dt)
         x, Fx = carcass.advance(x, target, carcass.secant_slip_stiffness(target, k.slip, slip_stiffness),
                                 rolling + carcass.STANDSTILL_SPEED, c, c, damping, dt)
         return x, Fx, target
@@ -112,7 +112,7 @@ class EmpiricalTire(TireModel):
         rise = force_of_tan(0.02) - force_of_tan(-0.02)
         c = self.tire.lateral_stiffness
         damping = carcass.standstill_damping(self.tire.lateral_damping, c, k.Fz, math.hypot(k.v_x, k.v_y),
-                                              abs(k.roll), self.low_speed)
+                                              abs(k.roll), self.low_speed, dt)
         y, Fy, _ = carcass.deflect(y, k.direction * net, math.copysign(1.0, rise) * k.direction * k.tan_alpha,
                                    abs(rise) / 0.04, k.fade, k.v_x + carcass.STANDSTILL_SPEED, c, c, damping, dt,
                                    first)

@@ -64,8 +64,9 @@ TIRE_DYNAMICS = ("fade", "deflection")
 
 # the settings every tire model shares (models.make_tire_model)
 SETTING_SPECS: dict[str, Spec] = {
-    "low_speed": Spec("m/s", 1e-4, 1.0, "standstill speed: below it the carcass damping rises towards critical "
-                                         "(tire_dynamics 'deflection'); horizontal forces fade out linearly ('fade')"),
+    "low_speed": Spec("m/s", 1e-4, 1.0, "standstill speed: a wheel turning slower than 0.01 low_speed has its "
+                                         "carcass overdamped (tire_dynamics 'deflection'); horizontal forces fade "
+                                         "out linearly below it ('fade')"),
     "cell_size": Spec("m", 0.005, 1.0, "terrain memory cell size"),
     "max_cells": Spec("1", 1, 10_000_000, "terrain memory capacity in cells", integer=True),
     "vertical_stiffness": Spec("N/m", 1e3, 1e9, "tire spring of the empirical models"),

@@ -224,9 +224,11 @@ class TransientTire(TireModel):
                                    w.inflation_pressure, point.sinkage_slip, q_kin))
                 scale = state.Fz / kin.Fz if kin.Fz > 0.0 else 0.0
                 kinematic, kinematic_y = kin.Fx * scale, kin.lateral_shear_force * scale
-            Fx, My = self._longitudinal(st, state, kinematic, direction, slip_target, v_x, roll_x, dt, first)
-            Fy, moving = self._lateral(st, state, direction * (kinematic_y + st.bulldozing_force), direction * q_kin,
-                                       v_x, v_y, roll_x, dt, first)
+            limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
+                                             tire.width * state.contact_length, state.Fz)
+            Fx, My = self._longitudinal(st, state, limit, kinematic, direction, slip_target, v_x, roll_x, dt, first)
+            Fy, moving = self._lateral(st, state, limit, direction * (kinematic_y + st.bulldozing_force),
+                                       direction * q_kin, v_x, v_y, roll_x, dt, first)
             # the contact's moments with the motion; the state's extra lateral force acts at the contact, the
             # rolling radius below the hub
             Mx = direction * moving * Mx_contact + state.rolling_radius * (Fy - direction * moving * Fy_contact)
@@ -264,20 +266,18 @@ class TransientTire(TireModel):
                                math.atan2(v_lat, max(abs(v_long), v_min)), passes,
                                max(memory, st.cell_sinkage), direction)
 
-    def _longitudinal(self, st: TransientState, state, kinematic: float, direction: int, slip: float, v_x: float,
-                      roll_x: float, dt: float, first: bool) -> tuple[float, float]:
+    def _longitudinal(self, st: TransientState, state, limit: float, kinematic: float, direction: int, slip: float,
+                      v_x: float, roll_x: float, dt: float, first: bool) -> tuple[float, float]:
         """Fx and My (W frame) from the deflection state riding on the soil shear (carcass.py, issue 14).
         ``state`` is the contact at the contact slip, ``kinematic`` the steady force (travel frame) at the
         kinematic slip ``slip``: the same number from low_speed up."""
         soil, tire = self.soil, self.tire
         rolling = max(v_x, abs(roll_x))
         weight = carcass.slip_weight(rolling, carcass.STANDSTILL_SPEED)
-        limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
-                                         tire.width * state.contact_length, state.Fz)
         slip_stiffness = carcass.soil_slip_stiffness(limit, state.contact_length, soil.K_x)
         # the steady model's force at the kinematic slip
         damping = carcass.standstill_damping(tire.longitudinal_damping, tire.longitudinal_stiffness, state.Fz,
-                                             v_x, abs(roll_x), self.low_speed)
+                                             v_x, abs(roll_x), self.low_speed, dt)
         st.carcass_force, Fx, target = carcass.deflect(
             st.carcass_force, direction * kinematic, direction * slip, slip_stiffness, weight,
             rolling + carcass.STANDSTILL_SPEED, carcass.series_stiffness(tire.longitudinal_stiffness, limit / soil.K_x),
@@ -289,17 +289,15 @@ class TransientTire(TireModel):
                                                 tire.unloaded_radius)
         return Fx, torque - st.carcass_lever * (Fx - contact)
 
-    def _lateral(self, st: TransientState, state, target: float, lateral_slip: float, v_x: float, v_y: float,
-                 roll_x: float, dt: float, first: bool) -> tuple[float, float]:
+    def _lateral(self, st: TransientState, state, limit: float, target: float, lateral_slip: float, v_x: float,
+                 v_y: float, roll_x: float, dt: float, first: bool) -> tuple[float, float]:
         """(Fy in W, the share of the steady forces the motion asks for) from the lateral deflection state riding on
         the soil's lateral shear (carcass.py, issue 14). ``target`` is the steady Fy (W) at the kinematic slip,
         ``lateral_slip`` the kinematic q (D24) in W: F ~ -C_y q."""
         soil, tire = self.soil, self.tire
-        limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
-                                         tire.width * state.contact_length, state.Fz)
         weight = carcass.slip_weight(max(v_x, abs(roll_x), abs(v_y)), carcass.STANDSTILL_SPEED)
         damping = carcass.standstill_damping(tire.lateral_damping, tire.lateral_stiffness, state.Fz,
-                                             math.hypot(v_x, v_y), abs(roll_x), self.low_speed)
+                                             math.hypot(v_x, v_y), abs(roll_x), self.low_speed, dt)
         st.lateral_force, Fy, _ = carcass.deflect(
             st.lateral_force, target, -lateral_slip, carcass.soil_slip_stiffness(limit, state.contact_length, soil.K_y),
             weight, max(v_x, abs(roll_x)) + carcass.STANDSTILL_SPEED,
