@@ -9,26 +9,36 @@ G = 9.80665
 MASS = 680.0
 
 
-def test_a_parked_locked_wheel_holds_on_a_15_percent_grade(fmu_path):
-    """Load mode, wheel.omega = 0, the hub integrated under m g sin on the default sand; the slope tilts from level
-    to 15 % in 2 s. After settling the wheel creeps less than 1 mm in 10 s (126 mm with the low-speed fade)."""
+def parked(fmu_path, axis: str):
+    """Load mode, wheel.omega = 0, the hub integrated under m g sin on the default sand along ``axis`` ("x": down a
+    grade, "y": down a side slope); the slope tilts from level to 15 % in 2 s and stays for 18 s. The hub positions
+    once per second and the last force along the axis."""
+    force = {"x": "Fx", "y": "Fy"}[axis]
     inst = Instance(fmu_path, parameters={"contact_mode": "load"}).initialise()  # default dynamics
     try:
-        x = v = 0.0
+        s = v = 0.0
         dt, positions = 1e-3, []
         for i in range(20000):
             theta = math.atan(0.15 * min(1.0, (i + 1) * dt / 2.0))
-            inst.set(wheel__x=x, wheel__vx=v, wheel__Fz=MASS * G * math.cos(theta), wheel__omega=0.0)
+            inst.set(**{f"wheel__{axis}": s, f"wheel__v{axis}": v}, wheel__Fz=MASS * G * math.cos(theta),
+                     wheel__omega=0.0)
             assert inst.step(dt) == 0
-            v += (G * math.sin(theta) + inst.get("Fx") / MASS) * dt
-            x += v * dt
+            v += (G * math.sin(theta) + inst.get(force) / MASS) * dt
+            s += v * dt
             if (i + 1) % 1000 == 0:
-                positions.append(x)
-        assert 0.0 < positions[9] < 0.2
-        assert positions[19] - positions[9] < 1e-3
-        assert abs(inst.get("Fx") + MASS * G * math.sin(math.atan(0.15))) < 5.0  # it holds the slope force
+                positions.append(s)
+        return positions, inst.get(force)
     finally:
         inst.close()
+
+
+def test_a_parked_locked_wheel_holds_on_a_15_percent_grade(fmu_path):
+    """After settling the wheel creeps less than 1 mm in 10 s (126 mm with the low-speed fade) and holds the slope
+    force."""
+    positions, fx = parked(fmu_path, "x")
+    assert 0.0 < positions[9] < 0.2
+    assert positions[19] - positions[9] < 1e-3
+    assert abs(fx + MASS * G * math.sin(math.atan(0.15))) < 5.0
 
 
 def test_finding_7_fx_keeps_its_sign_for_a_tiny_vx_sign_change(fmu_path):
@@ -59,23 +69,9 @@ def test_finding_7_fx_keeps_its_sign_for_a_tiny_vx_sign_change(fmu_path):
 
 
 def test_a_parked_wheel_holds_on_a_15_percent_side_slope(fmu_path):
-    """Load mode, the hub integrated sideways under m g sin on the default sand, the slope tilting from level to 15 %
-    in 2 s: after settling the wheel creeps less than 1 mm in 10 s and carries the slope force (the lateral state;
-    with tire_dynamics = "fade" it slid 10-27 cm in 10 s)."""
-    inst = Instance(fmu_path, parameters={"contact_mode": "load"}).initialise()
-    try:
-        y = v = 0.0
-        dt, positions = 1e-3, []
-        for i in range(20000):
-            theta = math.atan(0.15 * min(1.0, (i + 1) * dt / 2.0))
-            inst.set(wheel__y=y, wheel__vx=0.0, wheel__vy=v, wheel__Fz=MASS * G * math.cos(theta), wheel__omega=0.0)
-            assert inst.step(dt) == 0
-            v += (G * math.sin(theta) + inst.get("Fy") / MASS) * dt
-            y += v * dt
-            if (i + 1) % 1000 == 0:
-                positions.append(y)
-        assert 0.0 < positions[9] < 0.05
-        assert positions[19] - positions[9] < 1e-3
-        assert abs(inst.get("Fy") + MASS * G * math.sin(math.atan(0.15))) < 5.0
-    finally:
-        inst.close()
+    """The lateral state: after settling the wheel creeps less than 1 mm in 10 s sideways and carries the slope
+    force (with tire_dynamics = "fade" it slid 10-27 cm in 10 s)."""
+    positions, fy = parked(fmu_path, "y")
+    assert 0.0 < positions[9] < 0.05
+    assert positions[19] - positions[9] < 1e-3
+    assert abs(fy + MASS * G * math.sin(math.atan(0.15))) < 5.0
