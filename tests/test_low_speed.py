@@ -134,7 +134,7 @@ def test_the_deflection_state_is_exact_for_any_step():
 def test_the_dynamics_are_chosen_by_name():
     with pytest.raises(ValueError, match="tire_dynamics"):
         make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="springy")
-    assert make_tire_model("sand_mf", TIRE, SOIL).tire_dynamics == "fade"  # the default
+    assert make_tire_model("sand_mf", TIRE, SOIL).tire_dynamics == "deflection"  # the default (issue 14)
 
 
 @pytest.mark.parametrize("name", list(MODELS))
@@ -143,9 +143,10 @@ def test_finding_7_no_sign_flip_for_a_tiny_vx_sign_change(name):
     assert before[-1] != 0.0
     assert math.copysign(1.0, after[0]) == math.copysign(1.0, before[-1])  # the flip was -2221 N -> +2221 N
     # the state carries the force; only the damper's share d / (d + G) of the kinematic force's change passes at
-    # once (12 % of the force here for the terramechanics model, where that change is the whole -F(+0.95) to
-    # +F(-1) of the turned frame of travel)
-    assert abs(after[0] - before[-1]) < 0.2 * abs(before[-1])
+    # once (for the terramechanics model that change is the whole -F(+0.95) to +F(-1) of the turned frame of
+    # travel: 114 N of 3600 N). Bounded against the force of the 10 ms before the flip: the force is on its way from
+    # braking to driving (the wheel turns faster than it travels), so its last value may be near zero
+    assert abs(after[0] - before[-1]) < 0.2 * max(abs(f) for f in before)
 
 
 @pytest.mark.parametrize("name", list(MODELS))
@@ -214,25 +215,87 @@ def test_state_round_trips_with_the_deflection():
     assert other.step(w, 1e-3) == model.step(w, 1e-3)
 
 
-def test_the_carcass_vehicle_mode_is_critically_damped_at_rest():
-    # a wheel that stopped turning, its hub at rest: zeta = 1 for the mass its load carries; a turning wheel keeps d_x
+def test_the_carcass_vehicle_mode_is_overdamped_at_rest():
+    # a wheel that stopped turning, its hub at rest: zeta = STANDSTILL_DAMPING_RATIO (4) for the mass its load
+    # carries; a turning wheel keeps d_x
     c, load, d = 350e3, 680.0 * G, 4000.0
     critical = 2.0 * math.sqrt(c * load / G)
-    assert carcass.standstill_damping(d, c, load, 0.0, 0.0, 0.05) == pytest.approx(critical)
+    assert carcass.standstill_damping(d, c, load, 0.0, 0.0, 0.05) == pytest.approx(
+        carcass.STANDSTILL_DAMPING_RATIO * critical)
     assert carcass.standstill_damping(d, c, load, 0.0, 0.1, 0.05) == d  # finding 7's turning wheel
     assert carcass.standstill_damping(d, c, load, 4.0, 0.0, 0.05) == d  # a locked wheel sliding fast
-    # an undamped spring-mass step from rest with zeta = 1 does not overshoot: integrate it with the state's damper
+    # a spring-mass released from a 3 kN deflection with the state's damper: no overshoot, and a slow return (its
+    # peak speed a fraction of the undamped one, x0 omega), not the jerk that lifted wheels in the 4x4 host
     m, x, v, dt = load / G, -3000.0 / c, 0.0, 1e-4
-    positions = []
+    positions, speeds = [], []
     for _ in range(20000):
         a = -(c * x + carcass.standstill_damping(d, c, load, abs(v), 0.0, 0.05) * v) / m
         v += a * dt
         x += v * dt
         positions.append(x)
+        speeds.append(abs(v))
     assert max(positions) < 0.02 * 3000.0 / c
+    assert abs(positions[-1]) < 0.05 * 3000.0 / c  # returned within 2 s
+    assert max(speeds) < 0.2 * 3000.0 / c * math.sqrt(c / m)
 
 
 def test_the_conductance_is_the_secant_of_the_steady_force():
     # Rill's / Chrono's TMeasy F/s: the initial slope near zero slip, F / s once the force saturates
     assert carcass.secant_slip_stiffness(100.0, 0.001, 9000.0) == 9000.0
     assert carcass.secant_slip_stiffness(-2000.0, -1.0, 9000.0) == pytest.approx(2000.0)
+
+
+def side_park(name: str, grade: float, seconds: float, tire_dynamics: str = "deflection", dt: float = 1e-3):
+    """A wheel carrying MASS on a side slope tilting from level to ``grade`` over 2 s (load mode, Fz = m g cos, the
+    hub integrated sideways under m g sin); its lateral positions once per second and the last Fy."""
+    model = make_tire_model(name, TIRE, SOIL, mode="load", tire_dynamics=tire_dynamics)
+    y = v = 0.0
+    positions, result = [0.0], None
+    for i in range(round(seconds / dt)):
+        theta = math.atan(grade * min(1.0, (i + 1) * dt / 2.0))
+        result = model.step(WheelInputs(y=y, z=0.4, vy=v, load=MASS * G * math.cos(theta)), dt)
+        v += (G * math.sin(theta) + result.state.Fy / MASS) * dt
+        y += v * dt
+        if (i + 1) % round(1.0 / dt) == 0:
+            positions.append(y)
+    return positions, result.state.Fy
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_a_parked_wheel_holds_on_a_15_percent_side_slope(name):
+    """The lateral deflection state: after settling (a few mm to 2 cm of carcass and soil deflection) the wheel
+    creeps less than 1 mm in 10 s and carries the slope force; with the fade it slides on (10-27 cm in 10 s)."""
+    y, fy = side_park(name, 0.15, 20.0)
+    assert 0.0 < y[10] < 0.05
+    assert y[20] - y[10] < 1e-3
+    assert fy == pytest.approx(-MASS * G * math.sin(math.atan(0.15)), abs=5.0)
+    faded, _ = side_park(name, 0.15, 12.0, tire_dynamics="fade")
+    assert faded[12] - faded[2] > 0.05  # the failure the state cures
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_the_lateral_force_is_continuous_through_zero_speed(name):
+    """A wheel at 5 deg slip angle, rolling, its speed swept smoothly from +0.5 through zero to -0.5 m/s: Fy has no
+    jump larger than what the sweep itself produces in a step (with the fade it vanished within 0.1 mm/s)."""
+    model = make_tire_model(name, TIRE, SOIL, mode="load", tire_dynamics="deflection")
+    dt, x, y, forces = 1e-3, 0.0, 0.0, []
+    for i in range(2001):
+        v = 0.5 * math.cos(math.pi * i / 2000)
+        x, y = x + v * dt, y + v * math.tan(math.radians(5.0)) * dt
+        w = WheelInputs(x=x, y=y, z=0.4, vx=v, vy=v * math.tan(math.radians(5.0)), omega=v / TIRE.unloaded_radius,
+                        load=MASS * G)
+        forces.append(model.step(w, dt).state.Fy)
+    jumps = [abs(b - a) for a, b in zip(forces, forces[1:])]
+    assert all(math.isfinite(f) for f in forces)
+    assert max(abs(f) for f in forces) > 100.0
+    assert max(jumps[100:]) < 0.05 * max(abs(f) for f in forces)
+
+
+def test_the_lateral_state_round_trips():
+    model = make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="deflection")
+    model.step(WheelInputs(z=HEIGHT, vx=2.0, vy=0.2, omega=5.0), 1e-3)
+    model.step(WheelInputs(x=0.002, z=HEIGHT, vx=2.0, vy=0.3, omega=5.0), 1e-3)
+    assert model.state.lateral_force != 0.0
+    other = make_tire_model("terramechanics", TIRE, SOIL, tire_dynamics="deflection")
+    other.from_data(model.to_data())
+    assert other.state == model.state

@@ -1,7 +1,7 @@
 """Tire-rim slip (seed 003, Collings et al. 2024; reference section 12): a bead that transmits a limited torque,
 for every tire model.
 
-Bead (decision D14, extended under issue 15; reference 12.4 candidate made concrete): Coulomb friction at the
+Bead (decisions D14 and D33; reference 12.4 candidate made concrete): Coulomb friction at the
 bead seat, as seed 003's contact ("the peak tangential force ... was mu F_z"). The inflation pressure
 presses the beads onto the rim over the sidewall's pressure area; the vertical load, which a pneumatic tire
 carries by a drop of the carcass cord tension in the loaded sector, takes part of that seating force off the
