@@ -19,8 +19,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 
 @dataclass(frozen=True)
 class Section:
@@ -56,6 +54,8 @@ def departure_angle(kappa: float) -> float:
             break
         if abs(step) < 1e-13:
             return gamma
+    from scipy.optimize import brentq  # the fallback only: importing scipy.optimize costs 0.2-0.5 s at instantiate
+
     return brentq(lambda g: _shape(g) - kappa, lo, hi, xtol=1e-13)
 
 

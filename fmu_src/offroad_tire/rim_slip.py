@@ -52,8 +52,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from scipy.optimize import brentq
-
 from .empirical import default_vertical_stiffness
 from .parameters import Tire
 from .specs import BEAD_SPECS, check_value
@@ -141,6 +139,8 @@ def soil_torque_demand(soil_tire, drawbar: float, load: float, pressure: float) 
     best = max(range(len(slips)), key=pulls.__getitem__)
     if pulls[best] < drawbar * load:
         return max(-point(s).My for s in slips if s >= 0.0)
+    from scipy.optimize import brentq  # here, not at module level: scipy.optimize costs 0.2-0.5 s at instantiate
+
     slip = brentq(lambda s: point(s).Fx - drawbar * load, slips[0], slips[best], xtol=1e-7)
     return -point(slip).My
 
@@ -232,6 +232,8 @@ class RimSlipTire:
                 break
             if crossed:
                 a, b = sorted((near, far))
+                from scipy.optimize import brentq  # only when the bead slips (import cost at instantiate)
+
                 omega_tire = brentq(excess, a, b, xtol=1e-12 * max(abs(a), abs(b), 1.0), rtol=1e-12)
                 break
             near = far

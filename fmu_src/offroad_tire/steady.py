@@ -12,8 +12,6 @@ import threading
 from dataclasses import replace
 from typing import NamedTuple
 
-from scipy.optimize import brentq
-
 from .contact import ContactModel, ContactState, lateral_slip_from_angle
 from .cross_section import section
 from . import native as native_core
@@ -233,6 +231,8 @@ class SteadyTire:
                     f"the sinkage would exceed {z_max:.3f} m ({MAX_SINKAGE_RADII:g} wheel radii)"
                 )
             z_low, z_high = z_high, min(2.0 * z_high, z_max)
+        from scipy.optimize import brentq  # the Python fallback only: scipy.optimize costs 0.2-0.5 s to import
+
         z = brentq(residual, z_low, z_high, xtol=1e-10, rtol=1e-10)
         return self.solve_height(R - z, point, load_hint=load)
 
@@ -304,6 +304,8 @@ class SteadyTire:
         def torque(s: float) -> float:
             return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage,
                                                      point.inflation_pressure, point.sinkage_slip)).driving_torque
+
+        from scipy.optimize import brentq  # not at module level: importing it is most of a cold instantiate
 
         s = brentq(torque, -0.5, 0.5, xtol=1e-9)
         return self.at_load(load, OperatingPoint(s, point.slip_angle, point.memory_sinkage, point.inflation_pressure,
