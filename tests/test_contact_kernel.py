@@ -89,6 +89,43 @@ def test_the_compiled_core_is_loaded():
     assert SteadyTire(load_tire("contitrac_suv_p265_70r17"), load_soil("dry_sand_seed000"))._native is not None
 
 
+def fields_of(state):
+    """Every field's value as the repr of a float (exact, -0.0 kept), and which are bools. (The Python path passes
+    a numpy scalar slip angle through as it came; the state calls give Python floats of the same value.)"""
+    return [(f.name, repr(float(getattr(state, f.name))), isinstance(getattr(state, f.name), bool))
+            for f in dataclasses.fields(state)]
+
+
+@pytest.mark.parametrize("tire, soil", PAIRS)
+def test_the_state_calls_build_the_contact_state_python_builds_bit_for_bit(tire, soil):
+    # load_solve.c's state calls write ContactState's fields in C (contact_fields, ContactModel._state, _airborne);
+    # the same kernel outputs built into a ContactState by the Python (height_call / load_solve_call, then
+    # ContactModel._state) must give the same fields bit for bit, the same types, and the same messages
+    fast, _ = models(tire, soil)
+    python_built = SteadyTire(fast.tire, fast.soil)
+    python_built._state_ctx = None  # what SteadyTire does where ContactState's fields differ from STATE_FIELDS
+    assert fast._state_ctx is not None, "ContactState's fields differ from native.STATE_FIELDS: update load_solve.c"
+    R = fast.tire.unloaded_radius
+    rng = np.random.default_rng(zlib.crc32(f'{tire} {soil} state'.encode()))
+    for regime in REGIMES:
+        for _ in range(8):
+            point = random_point(rng, regime)
+            hub = float(rng.choice([rng.uniform(0.5 * R, 1.05 * R), rng.uniform(0.6 * R, 0.95 * R),
+                                    rng.uniform(-0.8 * R, 0.5 * R)]))
+            hint = float(rng.uniform(100.0, 2e4)) if rng.uniform() < 0.3 else None
+            load = float(10.0 ** rng.uniform(1.5, math.log10(3.0 * fast.tire.carcass_load)))
+            guess = float(rng.uniform(0.005, 0.3)) if rng.uniform() < 0.5 else None
+            for pose in (lambda m: m.at_height(hub, point, load_hint=hint), lambda m: m.at_load(load, point, guess=guess)):
+                try:
+                    expected = fields_of(pose(python_built))
+                except ValueError as exc:
+                    with pytest.raises(ValueError) as raised:
+                        pose(fast)
+                    assert str(raised.value) == str(exc)
+                    continue
+                assert fields_of(pose(fast)) == expected, (tire, soil, regime, hub, load, guess, point)
+
+
 @pytest.mark.parametrize("tire, soil", PAIRS)
 @pytest.mark.parametrize("regime", REGIMES)
 def test_at_height_agrees_with_the_reference(tire, soil, regime):

@@ -31,6 +31,16 @@ POSE_OUTPUTS = OUTPUTS + 3  # height_kernel and load_kernel add the hub height, 
 IO_OUT, IO_SIZE = 16, 16 + POSE_OUTPUTS  # contact_call / height_call / load_call: inputs, then outputs from IO_OUT
 IO_ARRAY = ctypes.c_double * IO_SIZE  # the io array type, made once (a new one per call was a measurable cost)
 MODEL_CONSTANTS = 22  # M_COUNT: 11 of the contact integral (ContactModel), 11 of the solves (SteadyTire)
+# load_solve.c's state calls (height_state_call, load_state_call) write contact.py's ContactState fields, in this
+# order, after the pose outputs; steady.py uses them only where ContactState has exactly these fields
+STATE_FIELDS = (
+    "Fx", "Fy", "Fz", "Mx", "My", "Mz", "sinkage", "entry_angle", "exit_angle", "max_stress_angle",
+    "max_normal_stress", "contact_length", "deflection", "rolling_radius", "flexible", "gross_traction",
+    "compaction_resistance", "lateral_shear_force", "bulldozing_force", "bulldozing_Mx", "bulldozing_Mz",
+    "driving_torque", "slip_ratio", "slip_angle", "exponent", "rut_surface", "lateral_deflection", "patch_centre_x",
+    "section_flat_width")
+STATE_OUT = IO_SIZE  # the state fields from io[STATE_OUT]
+STATE_IO_ARRAY = ctypes.c_double * (IO_SIZE + len(STATE_FIELDS))
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno", "-Wall"]
 
 
@@ -90,6 +100,9 @@ def _open(path: Path):
         if lib.load_solve_layout(which) != getattr(lib, name)():
             raise OSError(f"{path}: load_solve.c assumes {name} = {lib.load_solve_layout(which)}, contact_kernel.c "
                           f"has {getattr(lib, name)()}: update load_solve.c's layout")
+    if lib.load_solve_layout(3) != len(STATE_FIELDS):
+        raise OSError(f"{path}: load_solve.c writes {lib.load_solve_layout(3)} state fields, native.py names "
+                      f"{len(STATE_FIELDS)}")
     return lib
 
 
@@ -125,6 +138,11 @@ def kernel():
 def context(constants, u, w_half) -> ctypes.Array:
     """The ``ctx`` of contact_kernel.c's *_call functions: model constants, node count, nodes, half weights."""
     return (ctypes.c_double * (len(constants) + 1 + 2 * len(u)))(*constants, len(u), *u, *w_half)
+
+
+def state_context(constants, u, w_half, lateral_compliance: float) -> ctypes.Array:
+    """``context`` with the tire's lateral compliance after the weights: the ctx of load_solve.c's state calls."""
+    return (ctypes.c_double * (len(constants) + 2 + 2 * len(u)))(*constants, len(u), *u, *w_half, lateral_compliance)
 
 
 def law_array(law) -> ctypes.Array:

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import ctypes
 import math
+import struct
 import threading
-from dataclasses import replace
+from dataclasses import fields, replace
 from typing import NamedTuple
 
 from .contact import ContactModel, ContactState, lateral_slip_from_angle
@@ -42,6 +43,17 @@ class OperatingPoint(NamedTuple):
     lateral_slip: float | None = None  # q = v_y / max(omega R, v_x) (D24); None = from slip_ratio and slip_angle
 
     def validate(self) -> None:
+        s, alpha, memory, p_i, sinkage_slip, q = self
+        # a point of plain floats inside the ranges in one test (an evaluation or a step validates its point each
+        # time); anything else field by field below, check_value naming a bad value
+        if (s.__class__ is float and _SLIP_LOW <= s <= _SLIP_HIGH and alpha.__class__ is float
+                and _ANGLE_LOW <= alpha <= _ANGLE_HIGH and memory.__class__ is float
+                and _MEMORY_LOW <= memory <= _MEMORY_HIGH
+                and (p_i is None or p_i.__class__ is float and _PRESSURE_LOW <= p_i <= _PRESSURE_HIGH)
+                and (sinkage_slip is None or sinkage_slip.__class__ is float
+                     and _SINKAGE_SLIP_LOW <= sinkage_slip <= _SINKAGE_SLIP_HIGH)
+                and (q is None or q.__class__ is float and _LATERAL_LOW <= q <= _LATERAL_HIGH)):
+            return
         for name, value in zip(self._fields, self):
             if value is not None:
                 spec = _SPECS[name]
@@ -57,6 +69,15 @@ class OperatingPoint(NamedTuple):
 
 
 _SPECS = OPERATING_POINT_SPECS
+(_SLIP_LOW, _SLIP_HIGH), (_ANGLE_LOW, _ANGLE_HIGH), (_MEMORY_LOW, _MEMORY_HIGH), (_PRESSURE_LOW, _PRESSURE_HIGH), \
+    (_SINKAGE_SLIP_LOW, _SINKAGE_SLIP_HIGH), (_LATERAL_LOW, _LATERAL_HIGH) = \
+    [(_SPECS[name].low, _SPECS[name].high) for name in OperatingPoint._fields]
+_HUB_HEIGHT, _LOAD = OPERATING_POINT_SPECS["hub_height"], OPERATING_POINT_SPECS["load"]
+# the state calls' io by struct (one call each way, about half the cost of ctypes slices): inputs from io[0],
+# ContactState's fields from io[STATE_OUT]
+_pack_height, _pack_load = struct.Struct("12d").pack_into, struct.Struct("13d").pack_into
+_unpack_state = struct.Struct(f"{len(native_core.STATE_FIELDS)}d").unpack_from
+_STATE_OFFSET = native_core.STATE_OUT * ctypes.sizeof(ctypes.c_double)
 
 
 class SteadyTire:
@@ -69,6 +90,7 @@ class SteadyTire:
         self.tire = tire
         self.soil = soil
         self._native = native_library_loaded if self.contact._kernel is not None else None
+        self._state_ctx = None
         if self._native is not None:  # contact_kernel.c's model constants: the integral's, then the solves'
             self._model = (ctypes.c_double * MODEL_CONSTANTS)(
                 *self.contact._model, soil.c_0, soil.c_1, soil.c_0f, soil.c_1f, tire.section_height,
@@ -77,17 +99,53 @@ class SteadyTire:
             self._ctx = native_core.context(self._model, self.contact._u_front, self.contact._w_half)
             self._height_call = self._native.height_call
             self._load_call = self._native.load_solve_call  # load_solve.c
+            # load_solve.c's state calls write the ContactState fields too (2 us of Python less per evaluation);
+            # only while ContactState has the fields they write, in their order (else the Python construction)
+            if tuple(f.name for f in fields(ContactState)) == native_core.STATE_FIELDS:
+                self._state_ctx = native_core.state_context(self._model, self.contact._u_front,
+                                                            self.contact._w_half, tire.lateral_compliance)
+                self._height_state_call = self._native.height_state_call
+                self._load_state_call = self._native.load_state_call
         # the io buffer of the compiled calls, one per thread (a model may be evaluated from several threads)
         self._local = threading.local()
         # pressure laws by (sinkage slip, memory sinkage, lateral slip): a map, a load solve or a steady run asks
         # for the same few laws many times (a load solve for two); laws are never changed after they are made
         self._laws: dict = {}
+        # the state calls' first io values by operating point (law, s, q, p_i, slip angle) and its rut surface:
+        # a sweep or a load solve asks for the same point many times; a transient run makes a new one per step
+        self._points: dict = {}
 
     def _io(self) -> ctypes.Array:
         io = getattr(self._local, "io", None)
         if io is None:
-            io = self._local.io = native_core.IO_ARRAY()
+            io = self._local.io = native_core.STATE_IO_ARRAY()
         return io
+
+    def _point_inputs(self, point: OperatingPoint) -> tuple:
+        """(io values 0-9 of the state calls, rut surface of the load solve) for ``point``, cached by point."""
+        entry = self._points.get(point)
+        if entry is None:
+            s, q = point.slip_ratio, point.lateral()
+            law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
+            p_i = self.tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
+            surface = self._pressure_law(s, point.memory_sinkage, 0.0).rut_surface
+            entry = ((law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i,
+                      point.slip_angle), surface)
+            if len(self._points) >= 64:  # as the law cache: small, a transient run misses it every step
+                self._points.clear()
+            self._points[point] = entry
+        return entry
+
+    def _state_of(self, io) -> ContactState:
+        """The ContactState a state call wrote into ``io``: the fields as C wrote them, the flexible flag a bool,
+        and the Rotta section of a deflected carcass."""
+        state = ContactState(*_unpack_state(io, _STATE_OFFSET))
+        if state.deflection > 0.0:
+            state.flexible = True
+            state.section_flat_width = self._flat_width(state.deflection, state.lateral_deflection)
+        else:
+            state.flexible = False
+        return state
 
     def _pressure_law(self, sinkage_slip: float, memory_sinkage: float, q: float):
         key = (sinkage_slip, memory_sinkage, q)
@@ -108,17 +166,29 @@ class SteadyTire:
         iterated to consistency with the result.
         """
         point.validate()
-        check_value("hub_height", hub_height, OPERATING_POINT_SPECS["hub_height"])  # high above the ground: airborne
+        # check_value's test inline (x - x is NaN for an infinite x); any height above the ground: airborne
+        if hub_height.__class__ is not float or hub_height - hub_height != 0.0 or \
+                not _HUB_HEIGHT.low <= hub_height <= _HUB_HEIGHT.high:
+            check_value("hub_height", hub_height, _HUB_HEIGHT)
         return self.solve_height(hub_height, point, load_hint=load_hint)
 
     def solve_height(self, hub_height: float, point: OperatingPoint, *, load_hint: float | None = None) -> ContactState:
         """``at_height`` for arguments checked already (by ``at_height``, ``at_load`` or a tire model's step)."""
+        if self._state_ctx is not None:  # first: the per-step path (height_kernel checks the depth bound)
+            try:
+                io = self._local.io
+            except AttributeError:
+                io = self._io()
+            inputs = self._points.get(point) or self._point_inputs(point)
+            _pack_height(io, 0, *inputs[0], hub_height, math.nan if load_hint is None else load_hint)
+            if self._height_state_call(self._state_ctx, io) == 0:
+                return self._state_of(io)
         model, tire, soil = self.contact, self.tire, self.soil
         s = point.slip_ratio
         q = point.lateral()
         law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
         p_i = tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-        if self._native is not None:  # first: the per-step path (height_kernel checks the depth bound below)
+        if self._native is not None and self._state_ctx is None:  # ContactState changed: built in Python
             io = self._io()
             io[0:11] = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, hub_height, s, q, p_i,
                         math.nan if load_hint is None else load_hint)
@@ -187,7 +257,8 @@ class SteadyTire:
         one the solve starts from Bekker's static sinkage. The secant on log Fz against log depth (load_solve.c says
         why) needs 4-5 evaluations; where it gives up, the secant on z from the guess and then the bracketed solve.
         """
-        check_value("load", load, OPERATING_POINT_SPECS["load"])
+        if load.__class__ is not float or load - load != 0.0 or not _LOAD.low <= load <= _LOAD.high:
+            check_value("load", load, _LOAD)
         point.validate()
         return self.solve_load(load, point, guess=guess)
 
@@ -196,8 +267,18 @@ class SteadyTire:
         R = self.tire.unloaded_radius
         if load == 0.0:
             return self.solve_height(R + 1e-3, point)
+        if self._state_ctx is not None:
+            try:
+                io = self._local.io
+            except AttributeError:
+                io = self._io()
+            inputs, surface = self._points.get(point) or self._point_inputs(point)
+            _pack_load(io, 0, *inputs, load, surface, math.nan if guess is None else guess)
+            if self._load_state_call(self._state_ctx, io) == 0:
+                return self._state_of(io)
+            # failed (a load it cannot carry, a pose beyond the model): the Python solve below names the reason
         surface = self._pressure_law(point.slip_ratio, point.memory_sinkage, 0.0).rut_surface
-        if self._native is not None:
+        if self._native is not None and self._state_ctx is None:
             # the law solve_height makes for every pose of this point, made once
             s, q = point.slip_ratio, point.lateral()
             law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
