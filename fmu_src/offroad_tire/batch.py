@@ -134,7 +134,10 @@ def _compiled_points(model: SteadyTire, by_load: bool, flat, values) -> np.ndarr
     count = len(idx)
     pose, slip, alpha, passes = pose[idx], slip[idx], alpha[idx], passes[idx]
     inflation = np.where(np.isnan(p_i[idx]), model.tire.inflation_pressure, p_i[idx])
-    lateral = np.array([lateral_slip_from_angle(a, b) for a, b in zip(slip.tolist(), alpha.tolist())])
+    # a map repeats each (slip, slip angle) over every load: one lateral slip per distinct pair
+    first, inverse = _distinct_rows(slip, alpha)
+    lateral = np.array([lateral_slip_from_angle(a, b) for a, b in zip(slip[first].tolist(), alpha[first].tolist())],
+                       dtype=float)[inverse]
     memory, failed = np.zeros(count), np.zeros(count, dtype=bool)
     result = np.zeros((count, POSE_OUTPUTS))
     rut = np.zeros(count)
@@ -145,13 +148,17 @@ def _compiled_points(model: SteadyTire, by_load: bool, flat, values) -> np.ndarr
         if number > 1:  # pass p meets the deepest sinkage of passes 1 .. p-1; beyond the API's range: single-point
             failed[run[~_inside(memory[run], "memory_sinkage")]] = True
             run = run[~failed[run]]
-        law_values, surface = np.zeros((len(run), 6)), np.zeros(len(run))
-        for row, i in enumerate(run.tolist()):
+        # the law of each distinct (s, alpha, memory) of this pass, looked up in order of first appearance
+        first, inverse = _distinct_rows(slip[run], alpha[run], memory[run])
+        rows = []
+        for i in run[first].tolist():
             key = (slip[i], alpha[i], memory[i])
             if key not in laws:
                 law = contact.pressure_law(slip[i], memory[i], lateral[i])
                 laws[key] = (tuple(law_array(law)), contact.pressure_law(slip[i], memory[i]).rut_surface)
-            law_values[row], surface[row] = laws[key]
+            rows.append(laws[key])
+        law_values = np.array([r[0] for r in rows], dtype=float).reshape(-1, 6)[inverse]
+        surface = np.array([r[1] for r in rows], dtype=float)[inverse]
         out, status = np.zeros((len(run), POSE_OUTPUTS)), np.zeros(len(run), dtype=np.intc)
         arrays = [np.ascontiguousarray(a, dtype=float) for a in
                   (law_values, slip[run], lateral[run], inflation[run], pose[run], surface)]
@@ -165,6 +172,21 @@ def _compiled_points(model: SteadyTire, by_load: bool, flat, values) -> np.ndarr
     good = ~failed
     values[idx[good]] = _rows(model, result[good], rut[good])
     return np.concatenate([np.flatnonzero(~fast), idx[failed]])
+
+
+def _distinct_rows(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, inverse) of the rows of ``columns`` by their bytes (0.0 and -0.0 apart, as the single-point API
+    sees them): ``first`` the index of each distinct row's first appearance, ascending; row i is distinct row
+    ``inverse[i]``."""
+    if len(columns[0]) == 0:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    rows = np.ascontiguousarray(np.column_stack(columns))
+    keys = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    order = np.argsort(first)  # distinct rows numbered by first appearance
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[inverse.ravel()]
 
 
 def _sinkage(model: SteadyTire, out: np.ndarray) -> np.ndarray:
