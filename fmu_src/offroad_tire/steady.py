@@ -111,7 +111,7 @@ class SteadyTire:
         # pressure laws by (sinkage slip, memory sinkage, lateral slip): a map, a load solve or a steady run asks
         # for the same few laws many times (a load solve for two); laws are never changed after they are made
         self._laws: dict = {}
-        # the state calls' first io values by operating point (law, s, q, p_i, slip angle) and its rut surface:
+        # the state calls' first io values by operating point (law, s, q, p_i, slip angle):
         # a sweep or a load solve asks for the same point many times; a transient run makes a new one per step
         self._points: dict = {}
 
@@ -122,15 +122,13 @@ class SteadyTire:
         return io
 
     def _point_inputs(self, point: OperatingPoint) -> tuple:
-        """(io values 0-9 of the state calls, rut surface of the load solve) for ``point``, cached by point."""
+        """The io values 0-9 of the state calls for ``point`` (law, s, q, p_i, slip angle), cached by point."""
         entry = self._points.get(point)
         if entry is None:
             s, q = point.slip_ratio, point.lateral()
             law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
             p_i = self.tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
-            surface = self._pressure_law(s, point.memory_sinkage, 0.0).rut_surface
-            entry = ((law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i,
-                      point.slip_angle), surface)
+            entry = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i, point.slip_angle)
             if len(self._points) >= 64:  # as the law cache: small, a transient run misses it every step
                 self._points.clear()
             self._points[point] = entry
@@ -180,7 +178,7 @@ class SteadyTire:
             except AttributeError:
                 io = self._io()
             inputs = self._points.get(point) or self._point_inputs(point)
-            _pack_height(io, 0, *inputs[0], hub_height, math.nan if load_hint is None else load_hint)
+            _pack_height(io, 0, *inputs, hub_height, math.nan if load_hint is None else load_hint)
             if self._height_state_call(self._state_ctx, io) == 0:
                 return self._state_of(io)
         model, tire, soil = self.contact, self.tire, self.soil
@@ -267,17 +265,17 @@ class SteadyTire:
         R = self.tire.unloaded_radius
         if load == 0.0:
             return self.solve_height(R + 1e-3, point)
+        surface = self._pressure_law(point.slip_ratio, point.memory_sinkage, 0.0).rut_surface
         if self._state_ctx is not None:
             try:
                 io = self._local.io
             except AttributeError:
                 io = self._io()
-            inputs, surface = self._points.get(point) or self._point_inputs(point)
+            inputs = self._points.get(point) or self._point_inputs(point)
             _pack_load(io, 0, *inputs, load, surface, math.nan if guess is None else guess)
             if self._load_state_call(self._state_ctx, io) == 0:
                 return self._state_of(io)
             # failed (a load it cannot carry, a pose beyond the model): the Python solve below names the reason
-        surface = self._pressure_law(point.slip_ratio, point.memory_sinkage, 0.0).rut_surface
         if self._native is not None and self._state_ctx is None:
             # the law solve_height makes for every pose of this point, made once
             s, q = point.slip_ratio, point.lateral()
