@@ -116,6 +116,26 @@ def test_track_memory_feeds_rear_wheels_only_inside_the_front_track():
     assert track.lookup(5.0, 0.8) == (0.0, 0)  # beyond the end of the track
 
 
+def test_track_lookup_finds_the_nearest_stored_point_within_reach():
+    # lookup visits only the cells the circle of reach overlaps: it must still find the nearest of all the stored
+    # points (a full scan), including one exactly at reach from the query and queries on cell boundaries
+    rng = np.random.default_rng(16)
+    track = TrackMemory(reach=0.132)
+    for k in range(3000):  # two front tracks weaving across cell boundaries (cell 0.25 m)
+        x = 0.004 * k
+        for wheel, y in ((0, 0.75 + 0.1 * math.sin(x)), (1, -0.75 + 0.1 * math.cos(x))):
+            track.record(x, y, float(rng.uniform(0.0, 0.05)), int(rng.integers(1, 3)), wheel=wheel)
+    points = [p for cell in track.grid.values() for p in cell]
+    queries = [(float(rng.uniform(-0.2, 12.2)), float(rng.choice([0.75, -0.75]) + rng.uniform(-0.3, 0.3)))
+               for _ in range(3000)]
+    queries += [(px + 0.132, py) for px, py, _, _ in points[::50]] + [(0.25 * k, 0.75) for k in range(48)]
+    for x, y in queries:
+        near = [(math.hypot(px - x, py - y), (depth, count)) for px, py, depth, count in points]
+        inside = [n for n in near if n[0] <= 0.132]
+        expected = min(inside, key=lambda n: n[0])[1] if inside else (0.0, 0)
+        assert track.lookup(x, y) == expected, (x, y)
+
+
 @pytest.fixture(scope="module")
 def short_stop(desc):
     return manoeuvres.run(manoeuvres.Manoeuvre(torque=1500.0, settle=0.8, hold=0.2), desc=desc)
