@@ -126,6 +126,20 @@ def test_the_state_calls_build_the_contact_state_python_builds_bit_for_bit(tire,
                 assert fields_of(pose(fast)) == expected, (tire, soil, regime, hub, load, guess, point)
 
 
+def test_a_point_with_negative_zeros_gets_its_own_state_after_its_positive_twin():
+    # 0.0 == -0.0: the per-point input cache must not answer (-0.0, -0.0) with the inputs of (0.0, 0.0); the signs
+    # reach the state (slip angle, the lateral force's zero) as in the Python construction
+    fast, _ = models("contitrac_suv_p265_70r17", "yolo_loam_seed000")
+    python_built = SteadyTire(fast.tire, fast.soil)
+    python_built._state_ctx = None
+    for s, alpha in ((0.0, 0.0), (-0.0, -0.0), (0.3, 0.0), (0.3, -0.0), (-0.0, 0.2)):
+        point = OperatingPoint(s, alpha)
+        for pose in (lambda m: m.at_height(0.35, point), lambda m: m.at_load(4000.0, point)):
+            got, expected = fields_of(pose(fast)), fields_of(pose(python_built))
+            assert got == expected, (s, alpha)
+            assert math.copysign(1.0, pose(fast).slip_angle) == math.copysign(1.0, alpha)
+
+
 @pytest.mark.parametrize("tire, soil", PAIRS)
 @pytest.mark.parametrize("regime", REGIMES)
 def test_at_height_agrees_with_the_reference(tire, soil, regime):

@@ -129,9 +129,12 @@ class SteadyTire:
             law = self._pressure_law(s if point.sinkage_slip is None else point.sinkage_slip, point.memory_sinkage, q)
             p_i = self.tire.inflation_pressure if point.inflation_pressure is None else point.inflation_pressure
             entry = (law.k, law.n, law.memory_sinkage, law.rut_surface, law.k_u, law.p_u, s, q, p_i, point.slip_angle)
-            if len(self._points) >= 64:  # as the law cache: small, a transient run misses it every step
-                self._points.clear()
-            self._points[point] = entry
+            # a point with a zero is not kept: 0.0 == -0.0, so a kept (0.0, ...) would answer (-0.0, ...), whose
+            # slip angle and lateral slip keep their sign in the state
+            if 0.0 not in point:
+                if len(self._points) >= 64:  # as the law cache: small, a transient run misses it every step
+                    self._points.clear()
+                self._points[point] = entry
         return entry
 
     def _state_of(self, io) -> ContactState:
