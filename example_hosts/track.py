@@ -35,18 +35,12 @@ class TrackMemory:
         self.last[wheel] = (key, len(points) - 1)
 
     def lookup(self, x: float, y: float) -> tuple[float, int]:
-        # only the cells the circle of ``reach`` around (x, y) overlaps (one to four of the 3 x 3 around its own
-        # cell when reach < cell), in the same order: the nearest point, and the last of equals, as a full scan
-        # gives. The margin keeps a point at exactly ``reach`` inside despite the rounding of x +- reach.
-        margin = self.reach * (1.0 + 1e-9) + 1e-12
-        cell, grid, hypot = self.cell, self.grid, math.hypot
-        kx, ky = self._key(x, y)  # never beyond the 3 x 3 cells around (x, y) (reach > cell: still those only)
+        kx, ky = self._key(x, y)
         best, found = self.reach, (0.0, 0)
-        for i in range(max(kx - 1, math.floor((x - margin) / cell)), min(kx + 1, math.floor((x + margin) / cell)) + 1):
-            for j in range(max(ky - 1, math.floor((y - margin) / cell)),
-                           min(ky + 1, math.floor((y + margin) / cell)) + 1):
-                for px, py, depth, count in grid.get((i, j), ()):
-                    d = hypot(px - x, py - y)
+        for i in (kx - 1, kx, kx + 1):
+            for j in (ky - 1, ky, ky + 1):
+                for px, py, depth, count in self.grid.get((i, j), ()):
+                    d = math.hypot(px - x, py - y)
                     if d <= best:
                         best, found = d, (depth, count)
         return found
