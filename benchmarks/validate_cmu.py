@@ -5,7 +5,7 @@ the built FMU (dist/OffroadTire.fmu) runs in load mode with the trial's wheel.vx
 wheel.z = 0, wheel.yaw = 0, and is stepped until Fx and Fy are steady (the largest change over the last second of
 the run is printed; the relaxation and bulldozing lengths are set to 10 mm, which changes how soon, not where, the
 run settles). `low_speed` is set to its minimum, 1e-4 m/s: its default (0.05 m/s) is above this rig's
-10 mm/s carriage speed and would fade the forces (a later issue removes the fade).
+10 mm/s carriage speed (it only matters with `tire_dynamics = "fade"`, where it fades the forces).
 
 Prints the normalised force error NFE = sqrt(mean |F_pred - F_meas|^2) / sqrt(mean |F_meas|^2) for Fx, Fy and the
 vector, per slip angle and per slip, the sinkage trend, and draws measured against predicted under docs/figures/.
@@ -37,7 +37,8 @@ LOW_SPEED = 1e-4  # the smallest allowed low_speed (see the module docstring)
 # wind up, so its relaxation and bulldozing lengths are those of the soil, of the order of its shear modulus K
 RIG_LENGTH = 0.01  # m: tire.relaxation_length_x, tire.relaxation_length_y, tire.bulldozing_length
 ZERO_FORCE = 1e-6  # N: a predicted force below this has no sign (the sign check)
-DT, DURATION = 0.1, 12.0  # s: the lags of the smooth wheel (10 mm over 10 mm/s) settle within a few seconds
+DT, DURATION = 0.1, 150.0  # s: the deflection states (default) follow the soil shear: at 90 deg a locked wheel
+# sliding sideways at 10 mm/s settles to 1e-4 N within about 120 s (1.2 m of travel)
 
 
 def read_trials(path: pathlib.Path) -> list[dict]:

@@ -31,7 +31,7 @@ WheelInputs = transient.WheelInputs
 
 # the FMU state blob's format: 2: load-mode solve start; 3: lagged sinkage slip, W-frame slips; 4: Fz; 5: the
 # variables of release 2 (soil.law, soil.override, tire_model, "from the file" zeros, written variables)
-STATE_FORMAT = "OffroadTire-state-5"
+STATE_FORMAT = "OffroadTire-state-6"
 DEFAULT_SOIL = "dry_sand_seed000"
 DEFAULT_TIRE = "contitrac_suv_p265_70r17"
 DEFAULT_STIREMOD = "sti_p185_70r13_paved"

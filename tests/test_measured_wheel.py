@@ -211,7 +211,7 @@ def test_the_fit_script_models_what_the_fmu_returns_for_a_rig_trial(fmu_path):
             "tire__bulldozing_length": 0.01, "wheel__z": 0.0, "wheel__vx": trial["v_x_m_s"],
             "wheel__vy": trial["v_y_m_s"], "wheel__omega": trial["omega_rad_s"], "wheel__Fz": load}).initialise()
         try:
-            for _ in range(120):
+            for _ in range(1500):
                 assert inst.step(0.1) == 0
             fx, fy = inst.get("Fx", "Fy")
         finally:

@@ -108,6 +108,25 @@ def test_a_second_pass_counts_and_meets_compacted_ground():
     assert mid_second.state.rut_surface > 0.0  # the tire meets the rebounded rut, not the old surface
 
 
+def test_a_hub_that_comes_back_into_the_cell_it_just_left_stays_on_the_same_pass():
+    """A stop's spring-back or a wheel rocking over a cell edge is not a second pass over the wheel's own rut: with
+    the rut read as an earlier pass (before the fix) the wheel, at the hub height it had, lost contact with it."""
+    tire = TransientTire(TIRE, SOIL, cell_size=0.05)
+    ahead = run(tire, rolling(0.0), 60, 1e-3)  # x 0 -> 0.12 m: two cell edges behind the hub
+    x, steps = 0.12, 0
+    while x > 0.09:  # 3 cm back over the edge at 0.10 m, rolling backwards
+        x -= V * 1e-3
+        back = tire.step(dataclasses.replace(rolling(0.0, direction=-1), x=x), 1e-3)
+        assert back.pass_count == 1 and back.state.Fz > 0.9 * ahead[-1].state.Fz
+        steps += 1
+    for i in range(steps + 30):  # and forward again, over the same edge
+        x += V * 1e-3
+        again = tire.step(dataclasses.replace(rolling(0.0), x=x), 1e-3)
+        assert again.pass_count == 1 and again.state.Fz > 0.9 * ahead[-1].state.Fz
+    # every cell left behind holds one pass, however often the hub crossed its edge
+    assert {passes for _, passes in tire.terrain.cells.values()} == {1}
+
+
 def test_the_terrain_memory_is_bounded_and_forgets_the_oldest_cells():
     tire = TransientTire(TIRE, SOIL, cell_size=0.05, max_cells=3)
     run(tire, rolling(0.0), 500, 1e-3)  # 20 cells

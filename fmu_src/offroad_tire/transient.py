@@ -53,6 +53,10 @@ class TransientState:
     carcass_force: float = 0.0  # spring force of the longitudinal deflection state, W frame (N): carcass.py
     carcass_lever: float = 0.0  # lever that turns the state's force into M_y (m): carcass.torque_lever
     lateral_force: float = 0.0  # spring force of the lateral deflection state, W frame (N): carcass.py
+    # cells this pass left within a wheel radius of the hub: (key, depth and passes recorded before this pass,
+    # this pass's deepest sinkage there). Soil that close is still this pass's contact and rut: a hub that comes
+    # back into it (a stop's spring-back, rocking over a cell edge, the start of a reversal) goes on with this pass
+    own_cells: tuple = ()
 
     def copy(self) -> "TransientState":
         # every field is a number, a bool or a tuple: a shallow copy of the instance dict is a full copy, at a
@@ -79,6 +83,12 @@ class TerrainMemory:
 
     def get(self, key: tuple[int, int]) -> tuple[float, int]:
         return self.cells.get(key, (0.0, 0))
+
+    def restore(self, key: tuple[int, int], depth: float, passes: int) -> None:
+        """Put back a cell's record as it was before ``record_pass`` (the pass goes on in it)."""
+        self.cells.pop(key, None)
+        if passes:
+            self.cells[key] = (depth, passes)
 
     def record_pass(self, key: tuple[int, int], sinkage: float) -> None:
         depth, passes = self.cells.pop(key, (0.0, 0))
@@ -178,7 +188,10 @@ class TransientTire(TireModel):
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
         key = self.terrain.key(w.x, w.y)
-        cell_depth, cell_passes = self.terrain.get(key)
+        own = None
+        if key != st.cell:  # back into a cell this pass left: not a new pass (the record before it holds)
+            own = next((c for c in st.own_cells if c[0] == key), None)
+        cell_depth, cell_passes = (own[1], own[2]) if own else self.terrain.get(key)
         memory = max(cell_depth, w.prior_rut_depth)
         height = w.z - w.terrain_z
         # built from checked inputs and bounded states, so the steady solve is not asked to check it again.
@@ -254,9 +267,7 @@ class TransientTire(TireModel):
         if st.cell is None:
             st.cell, st.cell_sinkage = key, 0.0
         if key != st.cell:
-            if record:
-                self.terrain.record_pass(st.cell, st.cell_sinkage)
-            st.cell, st.cell_sinkage = key, 0.0
+            st.cell, st.cell_sinkage = self._leave_cell(st, key, own, w.x, w.y, record)
         if state.Fz > 0.0:
             st.cell_sinkage = max(st.cell_sinkage, state.sinkage)
         st.travelled += distance
@@ -265,6 +276,24 @@ class TransientTire(TireModel):
         return TransientResult(out, st.slip_ratio,
                                math.atan2(v_lat, max(abs(v_long), v_min)), passes,
                                max(memory, st.cell_sinkage), direction)
+
+    def _leave_cell(self, st: TransientState, key: tuple[int, int], own, x: float, y: float,
+                    record: bool) -> tuple[tuple[int, int], float]:
+        """The hub moves from ``st.cell`` into ``key``: the cell left records this pass, a cell of this pass that the
+        hub comes back into (``own``) has that record taken back; the new cell and the sinkage this pass had there."""
+        terrain, kept, resumed = self.terrain, st.own_cells, 0.0
+        if own is not None:
+            if record:
+                terrain.restore(key, own[1], own[2])
+            kept, resumed = tuple(c for c in kept if c[0] != key), own[3]
+        depth, passes = terrain.get(st.cell)
+        if record:
+            terrain.record_pass(st.cell, st.cell_sinkage)
+        kept += ((st.cell, depth, passes, st.cell_sinkage),)
+        size, reach = terrain.cell_size, self.tire.unloaded_radius + terrain.cell_size
+        st.own_cells = tuple(c for c in kept
+                             if math.hypot((c[0][0] + 0.5) * size - x, (c[0][1] + 0.5) * size - y) <= reach)
+        return key, resumed
 
     def _longitudinal(self, st: TransientState, state, limit: float, kinematic: float, direction: int, slip: float,
                       v_x: float, roll_x: float, dt: float, first: bool) -> tuple[float, float]:
@@ -311,7 +340,8 @@ class TransientTire(TireModel):
         return {"state": [st.slip_ratio, st.tan_slip_angle, st.bulldozing_force, st.bulldozing_Mx, st.bulldozing_Mz,
                           st.travelled, list(st.cell) if st.cell else None, st.cell_sinkage,
                           st.initialised, st.load_depth, st.sinkage_slip, st.contact_length, st.normal_load,
-                          st.carcass_force, st.carcass_lever, st.lateral_force],
+                          st.carcass_force, st.carcass_lever, st.lateral_force,
+                          [[k[0], k[1], d, p, z] for (k, d, p, z) in st.own_cells]],
                 "terrain": self.terrain.to_data()}
 
     def from_data(self, data: dict) -> None:
@@ -320,5 +350,6 @@ class TransientTire(TireModel):
         state = TransientState(*(float(v) for v in s[:6]), (int(cell[0]), int(cell[1])) if cell else None,
                                float(s[7]), bool(s[8]), float(s[9]), float(s[10]), float(s[11]), float(s[12]),
                                *(float(v) for v in s[13:16]))
+        state.own_cells = tuple(((int(a), int(b)), float(d), int(p), float(z)) for a, b, d, p, z in s[16])
         self.terrain.from_data(data["terrain"])  # parses all cells before it replaces them
         self.state = state
