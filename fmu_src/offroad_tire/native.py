@@ -22,8 +22,11 @@ import warnings
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("contact_kernel.c")
-# compiled into the same library: the load solve (load_solve.c) calls contact_kernel.c's height_kernel
-SOURCES = (SOURCE, SOURCE.with_name("load_solve.c"))
+# compiled into the same library: the load solve (load_solve.c) calls contact_kernel.c's height_kernel;
+# carcass_step.c is the deflection states' step (transient.py), on its own
+SOURCES = (SOURCE, SOURCE.with_name("load_solve.c"), SOURCE.with_name("carcass_step.c"))
+# carcass_step.c's layout: constants, inputs (outputs follow them in io), outputs
+CARCASS_CONSTANTS, CARCASS_INPUTS, CARCASS_OUTPUTS = 14, 25, 9
 # IEEE results kept (no -ffast-math, no fused multiply-add) so that they agree with numpy to rounding; libm need
 # not set errno (it changes no result, and lets sqrt be one instruction)
 OUTPUTS = 16  # values contact_kernel writes (O_COUNT), in the order ContactModel._state reads them
@@ -103,6 +106,10 @@ def _open(path: Path):
     if lib.load_solve_layout(3) != len(STATE_FIELDS):
         raise OSError(f"{path}: load_solve.c writes {lib.load_solve_layout(3)} state fields, native.py names "
                       f"{len(STATE_FIELDS)}")
+    lib.carcass_step_layout.restype = ctypes.c_int
+    lib.carcass_step_layout.argtypes = [ctypes.c_int]
+    if [lib.carcass_step_layout(k) for k in range(3)] != [CARCASS_CONSTANTS, CARCASS_INPUTS, CARCASS_OUTPUTS]:
+        raise OSError(f"{path}: carcass_step.c's layout differs from native.py's CARCASS_* sizes")
     return lib
 
 

@@ -8,11 +8,14 @@ update), so the result is stable for any step and converges as the step shrinks.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import struct
 from collections import OrderedDict
 from dataclasses import dataclass
 
 from . import carcass
+from . import native as native_core
 from .parameters import Soil, Tire
 from .specs import INPUT_SPECS, OPERATING_POINT_SPECS, SETTING_SPECS, check_value
 from .steady import OperatingPoint, SteadyTire
@@ -28,6 +31,13 @@ __all__ = ["INPUT_RANGES", "TerrainMemory", "TransientResult", "TransientState",
 # slip difference (kinematic - relaxed) below which the contact's steady force stands for the force at the kinematic
 # slip (no second steady solve): the force error is at most the slip stiffness times this, 0.2 % of F_lim on sand
 KINEMATIC_SLIP_TOLERANCE = 1e-3
+
+# carcass_step.c (the deflection states' step, compiled; the Python of _longitudinal / _lateral is its reference):
+# its io packed and read by struct, one call each way
+_CARCASS_IO = ctypes.c_double * (native_core.CARCASS_INPUTS + native_core.CARCASS_OUTPUTS)
+_pack_carcass = struct.Struct(f"{native_core.CARCASS_INPUTS}d").pack_into
+_unpack_carcass = struct.Struct(f"{native_core.CARCASS_OUTPUTS}d").unpack_from
+_CARCASS_OFFSET = native_core.CARCASS_INPUTS * ctypes.sizeof(ctypes.c_double)
 
 INPUT_RANGES = {name: (spec.low, spec.high, spec.unit) for name, spec in INPUT_SPECS.items()
                 if math.isfinite(spec.low + spec.high)}
@@ -117,9 +127,9 @@ class TransientTire(TireModel):
         check_settings(mode, low_speed)
         check_value("cell_size", cell_size, SETTING_SPECS["cell_size"])
         check_value("max_cells", max_cells, SETTING_SPECS["max_cells"])
-        self.steady = SteadyTire(tire, soil)
         self.mode = mode
         self.low_speed = low_speed
+        self._use(SteadyTire(tire, soil))
         self.terrain = TerrainMemory(cell_size, max_cells)
         self.state = TransientState()
 
@@ -139,7 +149,21 @@ class TransientTire(TireModel):
     def set_soil(self, soil: Soil) -> None:
         # the FMU passes the same object every step: identity first spares the field-by-field comparison
         if soil is not self.steady.soil and soil != self.steady.soil:
-            self.steady = SteadyTire(self.steady.tire, soil)
+            self._use(SteadyTire(self.steady.tire, soil))
+
+    def _use(self, steady: SteadyTire) -> None:
+        """Evaluate with ``steady`` from now on; the compiled deflection step (carcass_step.c) gets its constants."""
+        self.steady = steady
+        self._carcass_call = self._carcass_ctx = self._carcass_io = None
+        if steady._native is not None:  # a steady core built compiled (native.py) has the deflection step too
+            tire, soil = steady.tire, steady.soil
+            self._carcass_ctx = (ctypes.c_double * native_core.CARCASS_CONSTANTS)(
+                soil.cohesion, math.tan(soil.friction_angle), tire.width, soil.K_x, soil.K_y,
+                tire.longitudinal_stiffness, tire.longitudinal_damping, tire.lateral_stiffness, tire.lateral_damping,
+                self.low_speed, tire.unloaded_radius, carcass.STANDSTILL_SPEED, carcass.STANDSTILL_DAMPING_RATIO,
+                carcass.STANDSTILL_WHEEL_SHARE)
+            self._carcass_io = _CARCASS_IO()
+            self._carcass_call = steady._native.carcass_step
 
     def _advance(self, st: TransientState, w: WheelInputs, dt: float, record: bool) -> TransientResult:
         """One step from ``st``; the terrain memory is written only if ``record`` (a committed step)."""
@@ -149,6 +173,7 @@ class TransientTire(TireModel):
         v_long, v_lat, direction, v_x, v_y, roll_x, slip_target = travel_frame(w, tire.unloaded_radius, v_min)
         tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
         distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
+        speed_xy = math.hypot(v_x, v_y)
 
         # a model starts settled at the first inputs over which time passes: a zero-length step (the FMU's
         # evaluation at fmi2ExitInitializationMode, before the host has moved the wheel to its start speed) leaves
@@ -163,7 +188,7 @@ class TransientTire(TireModel):
             # state the relaxed longitudinal slip only drives the slip-sinkage (D22): the force takes the kinematic
             # slip and its lag is the state (carcass.py, issue 14)
             rate = (max(v_x, abs(roll_x)) + v_min) * dt
-            rate_y = (max(math.hypot(v_x, v_y), abs(roll_x)) + v_min) * dt
+            rate_y = (max(speed_xy, abs(roll_x)) + v_min) * dt
             st.slip_ratio = relaxed(st.slip_ratio, slip_target, rate, tire.relaxation_length_x)
             st.tan_slip_angle = relaxed(st.tan_slip_angle, tan_target, rate_y, tire.relaxation_length_y)
             # D23: the lag is the carcass winding up while the contact sticks. Once the lateral shear displacement
@@ -214,7 +239,7 @@ class TransientTire(TireModel):
             st.bulldozing_force = st.bulldozing_Mx = st.bulldozing_Mz = 0.0
         # over the distance the wheel moves into the soil it pushes: sideways sliding included (D24: at 90 deg the
         # wheel rolls over nothing and the wedge builds with the slide alone)
-        pushed = max(math.hypot(v_x, v_y), abs(roll_x)) * dt
+        pushed = max(speed_xy, abs(roll_x)) * dt
         build_up, X_c = pushed + v_min * dt, tire.bulldozing_length
         st.bulldozing_force = relaxed(st.bulldozing_force, state.bulldozing_force, build_up, X_c)
         bull_mx, bull_mz = state.bulldozing_Mx, state.bulldozing_Mz
@@ -237,16 +262,19 @@ class TransientTire(TireModel):
                                    w.inflation_pressure, point.sinkage_slip, q_kin))
                 scale = state.Fz / kin.Fz if kin.Fz > 0.0 else 0.0
                 kinematic, kinematic_y = kin.Fx * scale, kin.lateral_shear_force * scale
-            limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
-                                             tire.width * state.contact_length, state.Fz)
-            Fx, My = self._longitudinal(st, state, limit, kinematic, direction, slip_target, v_x, roll_x, dt, first)
-            Fy, moving = self._lateral(st, state, limit, direction * (kinematic_y + st.bulldozing_force),
-                                       direction * q_kin, v_x, v_y, roll_x, dt, first)
-            # the contact's moments with the motion; the state's extra lateral force acts at the contact, the
-            # rolling radius below the hub
-            Mx = direction * moving * Mx_contact + state.rolling_radius * (Fy - direction * moving * Fy_contact)
-            Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * moving
-            fade = moving
+            io = self._carcass_io
+            if io is not None:  # compiled: the same arithmetic as the Python below, the same doubles
+                _pack_carcass(io, 0, st.carcass_force, st.lateral_force, st.carcass_lever, kinematic, kinematic_y,
+                              st.bulldozing_force, direction, slip_target, q_kin, v_x, v_y, roll_x, speed_xy, dt,
+                              first, state.Fz, state.contact_length, state.Fx, state.My, state.rolling_radius,
+                              Mx_contact, Fy_contact, state.Mz, bull_mz, st.bulldozing_Mz)
+            if io is not None and self._carcass_call(self._carcass_ctx, io) == 0:
+                st.carcass_force, st.lateral_force, st.carcass_lever, Fx, My, Fy, Mx, Mz, fade = \
+                    _unpack_carcass(io, _CARCASS_OFFSET)
+            else:  # no compiled core, or a division by zero the Python reports
+                Fx, Fy, Mx, My, Mz, fade = self._deflection_forces(st, state, kinematic, kinematic_y, direction,
+                                                                    slip_target, q_kin, v_x, v_y, roll_x, dt, first,
+                                                                    Mx_contact, Fy_contact, bull_mz)
         else:
             # low-speed fade of the horizontal forces: they vanish with the slip velocities at rest; Fx with the
             # longitudinal motion only: a wheel sliding purely sideways has no Fx
@@ -294,6 +322,23 @@ class TransientTire(TireModel):
         st.own_cells = tuple(c for c in kept
                              if math.hypot((c[0][0] + 0.5) * size - x, (c[0][1] + 0.5) * size - y) <= reach)
         return key, resumed
+
+    def _deflection_forces(self, st: TransientState, state, kinematic: float, kinematic_y: float, direction: int,
+                           slip: float, q_kin: float, v_x: float, v_y: float, roll_x: float, dt: float, first: bool,
+                           Mx_contact: float, Fy_contact: float, bull_mz: float) -> tuple:
+        """(Fx, Fy, Mx, My, Mz, share of the steady forces the motion asks for) from both deflection states: the
+        reference of carcass_step.c, and the path without a compiled core."""
+        soil, tire = self.soil, self.tire
+        limit = carcass.soil_shear_limit(soil.cohesion, math.tan(soil.friction_angle),
+                                         tire.width * state.contact_length, state.Fz)
+        Fx, My = self._longitudinal(st, state, limit, kinematic, direction, slip, v_x, roll_x, dt, first)
+        Fy, moving = self._lateral(st, state, limit, direction * (kinematic_y + st.bulldozing_force),
+                                   direction * q_kin, v_x, v_y, roll_x, dt, first)
+        # the contact's moments with the motion; the state's extra lateral force acts at the contact, the
+        # rolling radius below the hub
+        Mx = direction * moving * Mx_contact + state.rolling_radius * (Fy - direction * moving * Fy_contact)
+        Mz = (state.Mz - bull_mz + st.bulldozing_Mz) * moving
+        return Fx, Fy, Mx, My, Mz, moving
 
     def _longitudinal(self, st: TransientState, state, limit: float, kinematic: float, direction: int, slip: float,
                       v_x: float, roll_x: float, dt: float, first: bool) -> tuple[float, float]:
