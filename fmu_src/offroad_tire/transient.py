@@ -20,7 +20,7 @@ from .parameters import Soil, Tire
 from .specs import INPUT_SPECS, OPERATING_POINT_SPECS, SETTING_SPECS, check_value
 from .steady import OperatingPoint, SteadyTire
 from .tire_model import (ModelSettings, TireModel, TransientResult, WheelInputs, check_settings, check_step,
-                         register_model, relaxed, travel_frame)
+                         register_model, travel_frame)
 
 __all__ = ["INPUT_RANGES", "TerrainMemory", "TransientResult", "TransientState", "TransientTire", "WheelInputs",
            "check_settings", "check_step", "travel_frame"]
@@ -171,9 +171,15 @@ class TransientTire(TireModel):
         tire, soil, deflection_state = self.steady.tire, self.steady.soil, self.deflection_state
         v_min = carcass.STANDSTILL_SPEED if deflection_state else self.low_speed  # = self.standstill_speed
         v_long, v_lat, direction, v_x, v_y, roll_x, slip_target = travel_frame(w, tire.unloaded_radius, v_min)
-        tan_target = v_lat / max(v_x, v_min)  # W frame: the lateral state does not flip with the travel direction
-        distance = max(v_x, abs(roll_x)) * dt  # ground rolled over in this step
+        # min / max of two floats written as conditional expressions below (the hot path): the builtins' value (they
+        # keep the first argument unless the second is strictly smaller / larger) without the cost of a call
+        roll = abs(roll_x)
+        v_floor = v_min if v_min > v_x else v_x  # max(v_x, v_min)
+        rolling = roll if roll > v_x else v_x  # max(v_x, |roll_x|)
+        tan_target = v_lat / v_floor  # W frame: the lateral state does not flip with the travel direction
+        distance = rolling * dt  # ground rolled over in this step
         speed_xy = math.hypot(v_x, v_y)
+        expm1 = math.expm1  # carcass / tire_model.relaxed, inlined: value + (target - value) * -expm1(-progress / length)
 
         # a model starts settled at the first inputs over which time passes: a zero-length step (the FMU's
         # evaluation at fmi2ExitInitializationMode, before the host has moved the wheel to its start speed) leaves
@@ -187,14 +193,18 @@ class TransientTire(TireModel):
             # for the lateral lag also slid sideways), plus v_min so that they settle at rest. With the deflection
             # state the relaxed longitudinal slip only drives the slip-sinkage (D22): the force takes the kinematic
             # slip and its lag is the state (carcass.py, issue 14)
-            rate = (max(v_x, abs(roll_x)) + v_min) * dt
-            rate_y = (max(speed_xy, abs(roll_x)) + v_min) * dt
-            st.slip_ratio = relaxed(st.slip_ratio, slip_target, rate, tire.relaxation_length_x)
-            st.tan_slip_angle = relaxed(st.tan_slip_angle, tan_target, rate_y, tire.relaxation_length_y)
+            rate = (rolling + v_min) * dt
+            rate_y = ((roll if roll > speed_xy else speed_xy) + v_min) * dt
+            value = st.slip_ratio
+            st.slip_ratio = slip_ratio = value + (slip_target - value) * -expm1(-rate / tire.relaxation_length_x)
+            value = st.tan_slip_angle
+            tan_slip = value + (tan_target - value) * -expm1(-rate_y / tire.relaxation_length_y)
             # D23: the lag is the carcass winding up while the contact sticks. Once the lateral shear displacement
             # over the patch exceeds 3 K_y (Janosi shear 95 % developed) the contact slides and the force follows
             # the slip direction: the relaxed slip stays within that band of the current one
-            span = max(st.contact_length, tire.relaxation_length_x)
+            span = st.contact_length
+            if tire.relaxation_length_x > span:
+                span = tire.relaxation_length_x
             band = 3.0 * soil.K_y / span
             if tire.lateral_compliance > 0.0:
                 # nor can the carcass wind up beyond its deflection at the Mohr-Coulomb limit force, C_l F_lim:
@@ -202,35 +212,49 @@ class TransientTire(TireModel):
                 limit = soil.cohesion * st.contact_length * tire.width + st.normal_load * math.tan(
                     soil.friction_angle)
                 band = min(band, tire.lateral_compliance * limit / tire.relaxation_length_y)
-            st.tan_slip_angle = min(max(st.tan_slip_angle, tan_target - band), tan_target + band)
+            low, high = tan_target - band, tan_target + band
+            tan_slip = low if low > tan_slip else tan_slip
+            st.tan_slip_angle = high if high < tan_slip else tan_slip
             # D22: slip-sinkage develops as fresh soil passes under the slipping tire, over one contact length
-            st.sinkage_slip = relaxed(st.sinkage_slip, st.slip_ratio, rate, span)
-        slip_angle = direction * math.atan(max(-1e3, min(1e3, st.tan_slip_angle)))  # in the frame of travel
+            value = st.sinkage_slip
+            st.sinkage_slip = value + (slip_ratio - value) * -expm1(-rate / span)
+        tan_slip = st.tan_slip_angle
+        slip_angle = direction * math.atan(max(-1e3, min(1e3, tan_slip)))  # in the frame of travel
         # the steady solve (the contact's stress field: Fz at a fixed height, sinkage, M_y) takes the slip relaxed over
         # rolled distance with either dynamics; with the deflection state the force target below takes the
         # kinematic slip near rest (issue 14)
         slip = st.slip_ratio
 
         # ground memory: ruts in our own track (terrain cells) and what the host says other wheels left
-        key = self.terrain.key(w.x, w.y)
+        terrain = self.terrain
+        size = terrain.cell_size
+        key = (math.floor(w.x / size), math.floor(w.y / size))  # terrain.key
         own = None
         if key != st.cell:  # back into a cell this pass left: not a new pass (the record before it holds)
             own = next((c for c in st.own_cells if c[0] == key), None)
-        cell_depth, cell_passes = (own[1], own[2]) if own else self.terrain.get(key)
-        memory = max(cell_depth, w.prior_rut_depth)
+        cell_depth, cell_passes = (own[1], own[2]) if own else terrain.cells.get(key, (0.0, 0))  # terrain.get
+        prior = w.prior_rut_depth
+        memory = prior if prior > cell_depth else cell_depth
         height = w.z - w.terrain_z
         # built from checked inputs and bounded states, so the steady solve is not asked to check it again.
         # D24: the lateral slip q = v_y / max(omega R, v_x) from the relaxed tan(alpha) = v_y / max(v_x, v_min),
         # defined at 90 deg (v_x = 0) and for a locked wheel, where the slip angle alone does not say how fast
         # the wheel spins
-        lateral = direction * st.tan_slip_angle * max(v_x, v_min) / max(v_x, roll_x, v_min)
+        spin_floor = roll_x if roll_x > v_x else v_x
+        spin_floor = v_min if v_min > spin_floor else spin_floor  # max(v_x, roll_x, v_min)
+        lateral = direction * tan_slip * v_floor / spin_floor
+        lateral = lateral if lateral < 1e6 else 1e6  # max(-1e6, min(1e6, lateral))
+        lateral = lateral if lateral > -1e6 else -1e6
+        sinkage_slip = st.sinkage_slip
+        sinkage_slip = sinkage_slip if sinkage_slip < 1.0 else 1.0
         point = OperatingPoint(slip, slip_angle, memory, w.inflation_pressure,
-                               max(-1.0, min(1.0, st.sinkage_slip)), max(-1e6, min(1e6, lateral)))
+                               sinkage_slip if sinkage_slip > -1.0 else -1.0, lateral)
         if self.mode == "load":
             state = self.steady.solve_load(w.load, point, guess=st.load_depth or None)
             st.load_depth = state.deflection + state.sinkage if state.Fz > 0.0 else 0.0
         else:
-            check_value("hub_height", height, OPERATING_POINT_SPECS["hub_height"])  # z - terrain_z may overflow
+            if height.__class__ is not float or not -math.inf < height < math.inf:  # z - terrain_z may overflow
+                check_value("hub_height", height, OPERATING_POINT_SPECS["hub_height"])
             state = self.steady.solve_height(height, point)
 
         # lateral bulldozing builds up over travelled distance (seed 002 X_c, ref. 10.3). It is a passive earth
@@ -239,12 +263,16 @@ class TransientTire(TireModel):
             st.bulldozing_force = st.bulldozing_Mx = st.bulldozing_Mz = 0.0
         # over the distance the wheel moves into the soil it pushes: sideways sliding included (D24: at 90 deg the
         # wheel rolls over nothing and the wedge builds with the slide alone)
-        pushed = max(speed_xy, abs(roll_x)) * dt
+        pushed = (roll if roll > speed_xy else speed_xy) * dt
         build_up, X_c = pushed + v_min * dt, tire.bulldozing_length
-        st.bulldozing_force = relaxed(st.bulldozing_force, state.bulldozing_force, build_up, X_c)
+        grown = -expm1(-build_up / X_c)  # the three relax over the same distance: one expm1 (the same double)
+        value = st.bulldozing_force
+        st.bulldozing_force = value + (state.bulldozing_force - value) * grown
         bull_mx, bull_mz = state.bulldozing_Mx, state.bulldozing_Mz
-        st.bulldozing_Mx = relaxed(st.bulldozing_Mx, bull_mx, build_up, X_c)
-        st.bulldozing_Mz = relaxed(st.bulldozing_Mz, bull_mz, build_up, X_c)
+        value = st.bulldozing_Mx
+        st.bulldozing_Mx = value + (bull_mx - value) * grown
+        value = st.bulldozing_Mz
+        st.bulldozing_Mz = value + (bull_mz - value) * grown
 
         Fy_contact = state.lateral_shear_force + st.bulldozing_force  # travel frame
         Mx_contact = state.Mx - bull_mx + st.bulldozing_Mx
@@ -252,7 +280,9 @@ class TransientTire(TireModel):
             # the targets of the states are the steady forces at the kinematic slips; the contact's stress field
             # follows the relaxed slips. Where they differ (a transient: braking onset, lock-up, a stop, a steering
             # input) a second solve at the kinematic slips gives the forces, carried by the contact's load
-            q_kin = max(-1e6, min(1e6, v_y / max(v_x, roll_x, v_min)))  # D24 lateral slip, travel frame
+            q_kin = v_y / spin_floor  # D24 lateral slip, travel frame
+            q_kin = q_kin if q_kin < 1e6 else 1e6
+            q_kin = q_kin if q_kin > -1e6 else -1e6
             kinematic, kinematic_y = state.Fx, state.lateral_shear_force
             if abs(slip_target - slip) > KINEMATIC_SLIP_TOLERANCE or \
                     abs(q_kin - point.lateral_slip) > KINEMATIC_SLIP_TOLERANCE:
