@@ -326,14 +326,17 @@ class TransientTire(TireModel):
             st.cell, st.cell_sinkage = key, 0.0
         if key != st.cell:
             st.cell, st.cell_sinkage = self._leave_cell(st, key, own, w.x, w.y, record)
-        if state.Fz > 0.0:
-            st.cell_sinkage = max(st.cell_sinkage, state.sinkage)
+        Fz, sinkage = state.Fz, state.sinkage
+        if Fz > 0.0 and sinkage > st.cell_sinkage:  # max(st.cell_sinkage, sinkage)
+            st.cell_sinkage = sinkage
         st.travelled += distance
-        st.contact_length, st.normal_load = state.contact_length, max(state.Fz, 0.0)
-        passes = max(cell_passes, w.prior_passes) + (1 if state.Fz > 0.0 else 0)
+        st.contact_length, st.normal_load = state.contact_length, 0.0 if 0.0 > Fz else Fz
+        prior_passes, speed_long = w.prior_passes, abs(v_long)
+        passes = (prior_passes if prior_passes > cell_passes else cell_passes) + (1 if Fz > 0.0 else 0)
+        cell_sinkage = st.cell_sinkage
         return TransientResult(out, st.slip_ratio,
-                               math.atan2(v_lat, max(abs(v_long), v_min)), passes,
-                               max(memory, st.cell_sinkage), direction)
+                               math.atan2(v_lat, v_min if v_min > speed_long else speed_long), passes,
+                               cell_sinkage if cell_sinkage > memory else memory, direction)
 
     def _leave_cell(self, st: TransientState, key: tuple[int, int], own, x: float, y: float,
                     record: bool) -> tuple[tuple[int, int], float]:
