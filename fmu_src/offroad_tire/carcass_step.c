@@ -117,7 +117,8 @@ int carcass_step(const double *c, double *io)
     out[O_FX] = x[1];
     out[O_MY] = My;
     out[O_FY] = y[1];
-    out[O_MX] = direction * moving * io[I_MX_CONTACT] + io[I_ROLLING_RADIUS] * (y[1] - direction * moving * io[I_FY_CONTACT]);
+    out[O_MX] = direction * moving * io[I_MX_CONTACT]
+                + io[I_ROLLING_RADIUS] * (y[1] - direction * moving * io[I_FY_CONTACT]);
     out[O_MZ] = (io[I_STATE_MZ] - io[I_BULL_MZ] + io[I_BULLDOZING_MZ]) * moving;
     out[O_MOVING] = moving;
     return 0;

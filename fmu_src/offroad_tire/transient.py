@@ -179,7 +179,7 @@ class TransientTire(TireModel):
         tan_target = v_lat / v_floor  # W frame: the lateral state does not flip with the travel direction
         distance = rolling * dt  # ground rolled over in this step
         speed_xy = math.hypot(v_x, v_y)
-        expm1 = math.expm1  # carcass / tire_model.relaxed, inlined: value + (target - value) * -expm1(-progress / length)
+        expm1 = math.expm1  # tire_model.relaxed inlined below: value + (target - value) * -expm1(-progress / length)
 
         # a model starts settled at the first inputs over which time passes: a zero-length step (the FMU's
         # evaluation at fmi2ExitInitializationMode, before the host has moved the wheel to its start speed) leaves
