@@ -3,7 +3,8 @@
     python benchmarks/bench_steady.py [--repeat 2000] [--points 20000]
 
 Rows: one steady evaluation (ContactModel.evaluate), ``at_height`` rigid and flexible, ``at_load`` from no guess
-and warm-started from the answer's neighbourhood (the FMU's load mode passes the last step's sinkage), and the
+and warm-started from the answer's neighbourhood (the FMU's load mode passes the last step's sinkage), ``at_load``
+of a deflected tire (the load solve's slow case: the flat's edge is a kink in the integrand), and the
 batch API over a traction map (points per second on one core: the batch runs in the calling thread). Medians; the
 ratio is reference / compiled. Absolute microseconds depend on the machine and its load (this one is shared):
 compare the ratios, and the trivial numpy call printed first, between machines.
@@ -122,12 +123,14 @@ def main():
     point = OperatingPoint(0.2, math.radians(5.0))
     guess = compiled.at_load(4000.0, point).sinkage * 1.01  # the rigid answer's depth (R - hub), 1 % off
     q = point.lateral()
+    flexible = OperatingPoint(0.3, 0.1, 0.0, 100e3)  # 12 kN at 100 kPa: the carcass deflects about 9 cm
     cases = {
         "evaluate (contact integral)": lambda m: m.contact.evaluate(0.352, 0.2, point.slip_angle, lateral_slip=q),
         "at_height rigid": lambda m: m.at_height(0.352, point),
         "at_height flexible": lambda m: m.at_height(0.30, point),
         "at_load, no guess": lambda m: m.at_load(4000.0, point),
         "at_load, warm guess": lambda m: m.at_load(4000.0, point, guess=guess),
+        "at_load flexible, no guess": lambda m: m.at_load(12000.0, flexible),
     }
     nodes = np.linspace(0.0, 1.0, 32)
     base = median_seconds(lambda: np.cos(nodes), args.repeat * 10)

@@ -241,11 +241,55 @@ def test_the_fmu_ships_the_compiled_core_and_never_compiles(fmu_path, tmp_path):
     assert "numpy integral" not in run.stderr
 
 
-# The load solve (load_solve.c: the secant on log Fz against log depth) against the solve it replaced, the secant on z
-# and the bracket with Brent's method (still the fallback): the same root to that solve's own tolerance. It stops
-# once |Fz - load| <= 1e-6 load (brentq's xtol 1e-10 m is that much at the light loads on stiff soil), so the
+# The load solve (load_solve.c: the secant on log Fz against log depth, on the coarse rule and then the full one)
+# against the solve it replaced, the secant on z and the bracket with Brent's method (still the fallback): the same
+# root to that solve's own tolerance. It stops at the first full-rule depth with |Fz - load| <= 1e-6 load, so the
 # outputs may differ by about 1e-6 relative; the new solve must balance the load as well.
 SOLVE_RTOL = 2e-6
+
+
+@pytest.mark.parametrize("tire, soil", PAIRS)
+def test_the_two_level_solve_carries_the_load_itself_in_two_or_three_full_evaluations_where_rigid(tire, soil):
+    # what the batch by load costs is the full-rule evaluations of load_solve.c's second phase (a coarse one is a
+    # quarter of one): counted on the reference, which runs the same sequence; the solve must not give up to the
+    # bracketed fallback (which gives right answers too, at four times the cost, so no other test would notice)
+    _, reference = models(tire, soil)
+    counts = {"coarse": 0, "full": 0, "negative": 0}
+    for model, name in ((reference._coarse, "coarse"), (reference, "full")):
+        def counted(*args, _solve=model.solve_height, _name=name, **kwargs):
+            counts[_name] += 1
+            state = _solve(*args, **kwargs)
+            counts["negative"] += state.Fz <= 0.0
+            return state
+        model.solve_height = counted
+    rng = np.random.default_rng(zlib.crc32(f'{tire} {soil} count'.encode()))
+    R, surface = reference.tire.unloaded_radius, 0.0
+    full, solved, tried = [], 0, 0
+    for regime in ("combined", "straight", "braking", "flexible"):
+        for _ in range(4):
+            point = random_point(rng, regime)
+            # the load the wheel carries at a sinkage of 10 to 40 % of its radius (a rigid wheel's carcass load, 1 MN,
+            # says nothing of the loads it meets)
+            load = reference.at_height(R * (1.0 - rng.uniform(0.1, 0.4)), point).Fz
+            if not load > 0.0:  # a wheel that lifts at that height carries nothing (load 0 is solved by a pose)
+                continue
+            tried += 1
+            counts.update(coarse=0, full=0, negative=0)
+            state = reference._power_secant(point, load, surface, surface + 4.0 * R, None)
+            if state is None:
+                # it gives up only where it met a force that is not positive (a small wheel shallow in snow: the
+                # shear's pull makes Fz negative near the surface); the bracketed solve takes those
+                assert counts["negative"] > 0, (counts, load, point)
+                continue
+            solved += 1
+            assert abs(state.Fz - load) <= 1e-6 * max(load, 1.0)  # the tolerance, absolute below 1 N
+            assert counts["coarse"] <= 8, (counts, load, point)
+            # a deflected carcass puts a kink (the flat's edge) inside the Gauss regions and another in Fz(z) (the
+            # deflection's bound): the coarse rule's root is further off there, and the full rule's secant slower
+            assert counts["full"] <= 3 or state.deflection > 0.0, (counts, load, point)
+            full.append(counts["full"])
+    assert tried >= 8 and solved >= tried - 2, f"the two-level solve gave up on {tried - solved} of {tried} points"
+    assert np.mean(full) <= 3.5, full  # rigid points 2-3, deflected ones 3-5 (one 8 on clay)
 
 
 @pytest.mark.parametrize("tire, soil", PAIRS)

@@ -162,8 +162,9 @@ def _compiled_points(model: SteadyTire, by_load: bool, flat, values) -> np.ndarr
         out, status = np.zeros((len(run), POSE_OUTPUTS)), np.zeros(len(run), dtype=np.intc)
         arrays = [np.ascontiguousarray(a, dtype=float) for a in
                   (law_values, slip[run], lateral[run], inflation[run], pose[run], surface)]
-        model._native.batch_solve_kernel(model._model, contact._u_c, contact._w_c, contact._nodes, int(by_load), len(run),
-                                   *(a.ctypes.data for a in arrays), out.ctypes.data, status.ctypes.data)
+        model._native.batch_solve_kernel(model._model, contact._u_c, contact._w_c, contact._nodes, model._coarse_rule,
+                                         int(by_load), len(run), *(a.ctypes.data for a in arrays), out.ctypes.data,
+                                         status.ctypes.data)
         failed[run[status != 0]] = True
         done = status == 0
         run, out = run[done], out[done]

@@ -84,8 +84,8 @@ def _open(path: Path):
     # batch_kernel(model, u, w, nodes, by_load, count, laws, s, q, p_i, pose, surface, out, status)
     lib.batch_kernel.argtypes = [pointer, pointer, pointer, ctypes.c_int, ctypes.c_int, ctypes.c_long] + [pointer] * 8
     lib.batch_kernel.restype = None
-    # load_solve.c: the same arguments as batch_kernel and load_call
-    lib.batch_solve_kernel.argtypes = lib.batch_kernel.argtypes
+    # load_solve.c: batch_kernel's arguments with the coarse rule (coarse_rule) after the node count
+    lib.batch_solve_kernel.argtypes = lib.batch_kernel.argtypes[:4] + [pointer] + lib.batch_kernel.argtypes[4:]
     lib.batch_solve_kernel.restype = None
     for name, expected in (("contact_kernel_io_size", IO_SIZE), ("contact_kernel_io_out", IO_OUT),
                            ("contact_kernel_count", OUTPUTS), ("contact_kernel_pose_count", POSE_OUTPUTS),
@@ -140,9 +140,16 @@ def context(constants, u, w_half) -> ctypes.Array:
     return (ctypes.c_double * (len(constants) + 1 + 2 * len(u)))(*constants, len(u), *u, *w_half)
 
 
-def state_context(constants, u, w_half, lateral_compliance: float) -> ctypes.Array:
-    """``context`` with the tire's lateral compliance after the weights: the ctx of load_solve.c's state calls."""
-    return (ctypes.c_double * (len(constants) + 2 + 2 * len(u)))(*constants, len(u), *u, *w_half, lateral_compliance)
+def coarse_rule(u, w_half) -> list:
+    """The coarse Gauss rule of load_solve.c's first phase as it reads it: node count, nodes, half weights."""
+    return [len(u), *u, *w_half]
+
+
+def state_context(constants, u, w_half, lateral_compliance: float, coarse: list) -> ctypes.Array:
+    """``context`` with the tire's lateral compliance after the weights, then the coarse rule (``coarse_rule``):
+    the ctx of load_solve.c's calls."""
+    return (ctypes.c_double * (len(constants) + 2 + 2 * len(u) + len(coarse)))(
+        *constants, len(u), *u, *w_half, lateral_compliance, *coarse)
 
 
 def law_array(law) -> ctypes.Array:

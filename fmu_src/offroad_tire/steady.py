@@ -27,6 +27,9 @@ MAX_SINKAGE_RADII = 4.0
 # WES 1976). Beyond it the carcass nears the rim and the flat is pushed into the soil instead, so the vertical
 # force keeps growing with hub depth (an unbounded deflection made it fall, even below zero, on stiff clay).
 MAX_DEFLECTION_FRACTION = 0.5
+# The load solve's first phase runs on a coarse Gauss rule (load_solve.c says why): 4 nodes per region cost a
+# quarter of the 16 and put a rigid point's root within 1e-5 to 5e-4 of the depth of the full rule's
+COARSE_NODES = 4
 
 
 class OperatingPoint(NamedTuple):
@@ -73,6 +76,7 @@ _SPECS = OPERATING_POINT_SPECS
     (_SINKAGE_SLIP_LOW, _SINKAGE_SLIP_HIGH), (_LATERAL_LOW, _LATERAL_HIGH) = \
     [(_SPECS[name].low, _SPECS[name].high) for name in OperatingPoint._fields]
 _HUB_HEIGHT, _LOAD = OPERATING_POINT_SPECS["hub_height"], OPERATING_POINT_SPECS["load"]
+_COARSE_TOLERANCE = 1e-4  # load_solve.c's COARSE_TOLERANCE: the coarse phase's stop, a fraction of the depth
 # the state calls' io by struct (one call each way, about half the cost of ctypes slices): inputs from io[0],
 # ContactState's fields from io[STATE_OUT]
 _pack_height, _pack_load = struct.Struct("12d").pack_into, struct.Struct("13d").pack_into
@@ -91,19 +95,24 @@ class SteadyTire:
         self.soil = soil
         self._native = native_library_loaded if self.contact._kernel is not None else None
         self._state_ctx = None
+        # the same tire on the coarse rule of the load solve's first phase (_power_secant)
+        self._coarse = self if nodes <= COARSE_NODES else SteadyTire(tire, soil, COARSE_NODES, native=native)
         if self._native is not None:  # contact_kernel.c's model constants: the integral's, then the solves'
             self._model = (ctypes.c_double * MODEL_CONSTANTS)(
                 *self.contact._model, soil.c_0, soil.c_1, soil.c_0f, soil.c_1f, tire.section_height,
                 tire.deflection_ratio, tire.nominal_pressure, tire.carcass_load, tire.carcass_pressure,
                 MAX_DEFLECTION_FRACTION, MAX_SINKAGE_RADII)
-            self._ctx = native_core.context(self._model, self.contact._u_front, self.contact._w_half)
+            coarse = self._coarse.contact
+            self._coarse_rule = (ctypes.c_double * (1 + 2 * len(coarse._u_front)))(
+                *native_core.coarse_rule(coarse._u_front, coarse._w_half))
+            self._ctx = native_core.state_context(self._model, self.contact._u_front, self.contact._w_half,
+                                                  tire.lateral_compliance, self._coarse_rule[:])
             self._height_call = self._native.height_call
             self._load_call = self._native.load_solve_call  # load_solve.c
             # load_solve.c's state calls write the ContactState fields too (2 us of Python less per evaluation);
             # only while ContactState has the fields they write, in their order (else the Python construction)
             if tuple(f.name for f in fields(ContactState)) == native_core.STATE_FIELDS:
-                self._state_ctx = native_core.state_context(self._model, self.contact._u_front,
-                                                            self.contact._w_half, tire.lateral_compliance)
+                self._state_ctx = self._ctx
                 self._height_state_call = self._native.height_state_call
                 self._load_state_call = self._native.load_state_call
         # the io buffer of the compiled calls, one per thread (a model may be evaluated from several threads)
@@ -255,8 +264,9 @@ class SteadyTire:
         """Contact state carrying the vertical ``load`` (N): the sinkage that balances it is solved.
 
         ``guess``: a depth z of the tire bottom (hub height R_u - z) near the answer, e.g. the last step's; without
-        one the solve starts from Bekker's static sinkage. The secant on log Fz against log depth (load_solve.c says
-        why) needs 4-5 evaluations; where it gives up, the secant on z from the guess and then the bracketed solve.
+        one the solve starts from Bekker's static sinkage. The secant on log Fz against log depth, first on the coarse
+        rule, then on the full one (load_solve.c says why), needs about 3 coarse and 2 full evaluations; where it gives
+        up, the secant on z from the guess and then the bracketed solve.
         """
         if load.__class__ is not float or load - load != 0.0 or not _LOAD.low <= load <= _LOAD.high:
             check_value("load", load, _LOAD)
@@ -320,8 +330,9 @@ class SteadyTire:
 
     def _power_secant(self, point: OperatingPoint, load: float, surface: float, z_max: float,
                       guess: float | None) -> ContactState | None:
-        """The state carrying ``load`` by the secant on log(Fz) against log(z - surface) (load_solve.c, which says
-        why), or None where it gives up: a step out of (surface, z_max], a force that is not positive, 20 steps."""
+        """The state carrying ``load`` by the two-level secant on log(Fz) against log(z - surface) (load_solve.c,
+        which says why), or None where it gives up: a step out of (surface, z_max], a force that is not positive,
+        20 steps in a phase."""
         R = self.tire.unloaded_radius
         law = self.contact.pressure_law(point.slip_ratio if point.sinkage_slip is None else point.sinkage_slip,
                                         point.memory_sinkage, point.lateral())
@@ -335,32 +346,50 @@ class SteadyTire:
             z0 = guess
         if not surface < z0 < z_max:
             return None
-        target = math.log(load)
-        state = self.solve_height(R - z0, point, load_hint=load)
-        if not state.Fz > 0.0:
+        target, tolerance = math.log(load), 1e-6 * max(load, 1.0)
+        coarse = self._coarse
+        # the coarse rule's root, from z0 with Bekker's slope n + 1/2
+        f = coarse.solve_height(R - z0, point, load_hint=load).Fz
+        if not f > 0.0:
             return None
-        x0, y0, slope = math.log(z0 - surface), math.log(state.Fz) - target, law.n + 0.5
+        x0, y0, slope = math.log(z0 - surface), math.log(f) - target, law.n + 0.5
         for _ in range(20):
-            if not (slope > 0.0 and math.isfinite(slope)):
-                return None
             x1 = x0 - y0 / slope
             z1 = surface + math.exp(x1)
             if not surface < z1 <= z_max:
                 return None
-            state = self.solve_height(R - z1, point, load_hint=load)
+            f = coarse.solve_height(R - z1, point, load_hint=load).Fz
+            if not f > 0.0 or x1 == x0:
+                return None
+            y1 = math.log(f) - target
+            slope = (y1 - y0) / (x1 - x0)
+            if not (slope > 0.0 and math.isfinite(slope)):
+                return None
+            x0, y0 = x1, y1
+            if abs(y1 / slope) <= _COARSE_TOLERANCE:
+                break
+        else:
+            return None
+        # the full rule from the coarse root with the coarse slope: the first depth carrying the load to the tolerance
+        x, x_last, y_last = x0 - y0 / slope, 0.0, 0.0
+        for i in range(20):
+            z = surface + math.exp(x)
+            if not surface < z <= z_max:
+                return None
+            state = self.solve_height(R - z, point, load_hint=load)
             if not state.Fz > 0.0:
                 return None
-            if abs(z1 - z0) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
+            if abs(state.Fz - load) <= tolerance:
                 return state
-            y1 = math.log(state.Fz) - target
-            if x1 == x0:
-                return None
-            slope = (y1 - y0) / (x1 - x0)
-            # the correction the next step would make is below the tolerance: z1 is the root to it
-            z2 = surface + math.exp(x1 - y1 / slope)
-            if slope > 0.0 and abs(z2 - z1) <= 1e-10 * max(z1, 1e-3) and abs(state.Fz - load) <= 1e-6 * max(load, 1.0):
-                return state
-            x0, y0, z0 = x1, y1, z1
+            y = math.log(state.Fz) - target
+            if i > 0:
+                if x == x_last:
+                    return None
+                slope = (y - y_last) / (x - x_last)
+                if not (slope > 0.0 and math.isfinite(slope)):
+                    return None
+            x_last, y_last = x, y
+            x = x - y / slope
         return None
 
     @staticmethod
