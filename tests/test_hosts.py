@@ -250,12 +250,13 @@ def test_a_hard_stop_on_sand_has_no_lock_chatter_and_one_slow_roll_back(desc, to
     """Issue 14 through the 4x4 host, default tire dynamics: no lock-unlock cycle shorter than 50 ms (there were 3-4
     in the last 10 ms of a 2000 N m stop, and at 10 ms from 0.6 m/s down); after the stop the vehicle rolls back once,
     by at most the carcass spring-back |Fx| / c_x of the stop force and slower than 0.15 m/s (critically damped it
-    reached 0.2 m/s). Not asserted: that no wheel leaves the ground. At 6000 N m and 1 ms a front wheel rolling back
-    into the terrain cell it has just left reads its own rut as an earlier pass and loses contact for 30 ms (the
-    terrain memory's cell model, docs/fmu.md "Known limits")."""
+    reached 0.2 m/s). Every wheel keeps its contact: rolling back into a terrain cell its own pass has just left is
+    not a second pass (before that, the wheels read their own fresh rut as an earlier one and lost contact for
+    30-100 ms after the stop)."""
     r = manoeuvres.run(manoeuvres.Manoeuvre(torque=torque, dt=dt, hold=1.0), desc=desc)
     s, h = r.summary, r.history
     assert s["stopped"]
+    assert all((h[f"Fz_{w}"] > 0.0).all() for w in WHEELS)
     braking = h["t"] >= s["brake_start"]
     for w in WHEELS:
         locked = h[f"omega_{w}"][braking] == 0.0
