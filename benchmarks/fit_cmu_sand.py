@@ -67,9 +67,11 @@ def operating_point(trial: dict, radius: float) -> OperatingPoint:
 
 
 def low_speed_fade(trial: dict, radius: float) -> tuple[float, float]:
-    """The FMU's low-speed fade of (Fx, Fy) for this trial (transient.TransientTire, docs/fmu.md "Behaviour over
-    time"): Fx fades with the longitudinal motion max(v_x, omega R), Fy with any motion. It is 1 on this rig except
-    for the locked wheel at 90 deg (v_x = 0, omega = 0), whose Fx the FMU fades to 0: without the fade the fit took
+    """The share of the steady (Fx, Fy) the FMU returns for this trial (transient.TransientTire, docs/fmu.md
+    "Behaviour over time"): with `tire_dynamics = "fade"` Fx fades with the longitudinal motion max(v_x, omega R),
+    Fy with any motion; the default deflection states weight the steady forces by the same motions (checked
+    through the FMU by tests/test_measured_wheel.py). It is 1 on this rig except for the locked wheel at 90 deg
+    (v_x = 0, omega = 0), whose Fx the FMU returns as 0: without it the fit took
     the steady core's -16 N there (the compaction resistance of the slip 0 / low_speed = 0 that a wheel with no
     longitudinal motion is posed at), which the FMU never returns."""
     v_x, v_y, roll = trial["v_x_m_s"], trial["v_y_m_s"], abs(trial["omega_rad_s"] * radius)

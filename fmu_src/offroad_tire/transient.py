@@ -28,6 +28,9 @@ __all__ = ["INPUT_RANGES", "TerrainMemory", "TransientResult", "TransientState",
 
 # field -> (low, high, unit) of the WheelInputs with a range (specs.INPUT_SPECS); every field must be finite. The FMU
 # declares the same ranges for its inputs from this table (fmu_src/OffroadTire.py).
+INPUT_RANGES = {name: (spec.low, spec.high, spec.unit) for name, spec in INPUT_SPECS.items()
+                if math.isfinite(spec.low + spec.high)}
+
 # slip difference (kinematic - relaxed) below which the contact's steady force stands for the force at the kinematic
 # slip (no second steady solve): the force error is at most the slip stiffness times this, 0.2 % of F_lim on sand
 KINEMATIC_SLIP_TOLERANCE = 1e-3
@@ -39,8 +42,6 @@ _pack_carcass = struct.Struct(f"{native_core.CARCASS_INPUTS}d").pack_into
 _unpack_carcass = struct.Struct(f"{native_core.CARCASS_OUTPUTS}d").unpack_from
 _CARCASS_OFFSET = native_core.CARCASS_INPUTS * ctypes.sizeof(ctypes.c_double)
 
-INPUT_RANGES = {name: (spec.low, spec.high, spec.unit) for name, spec in INPUT_SPECS.items()
-                if math.isfinite(spec.low + spec.high)}
 
 
 @dataclass
